@@ -1,0 +1,1 @@
+"""Balance and interaction (seed 003): centre of mass and ZMP, the admittance layer, transparency."""
