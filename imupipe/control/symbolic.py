@@ -56,7 +56,7 @@ def symbolic_dynamics(pin_model: object) -> SymbolicDynamics:
     n = int(model.nv)  # type: ignore[attr-defined]
     q = ca.SX.sym("q", n)
     qd = ca.SX.sym("qd", n)
-    gravity = np.asarray(model.gravity.linear, dtype=float)  # type: ignore[attr-defined]
+    gravity = np.array(model.gravity.linear, dtype=np.float64)  # type: ignore[attr-defined]
     rot_w = {0: ca.SX.eye(3)}
     pos_w = {0: ca.SX.zeros(3)}
     kinetic = ca.SX(0)
