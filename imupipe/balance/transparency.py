@@ -120,8 +120,8 @@ def simulate_assisted(pin_model: object, time_s: np.ndarray, q_des: np.ndarray, 
         v = v + params.dt_s * a
         q = q + params.dt_s * v
         qs[k], taus[k] = q, tau_exo
-    acc = np.gradient(np.gradient(qs, params.dt_s, axis=0), params.dt_s, axis=0)
-    vel = np.gradient(qs, params.dt_s, axis=0)
+    vel = np.asarray(np.gradient(qs, params.dt_s, axis=0))
+    acc = np.asarray(np.gradient(vel, params.dt_s, axis=0))
     margin_min = float("nan")
     if support is not None:
         bal = balance_series(pin_model, t, qs, vel, acc)
