@@ -1,0 +1,202 @@
+"""Configuration of a synthetic sit-to-stand trial: timing, body, sensors, error sources (all SI units).
+
+Every field states its unit, what zero/None means and a typical value. :data:`CLEAN` is the preset without any
+error source (no noise, bias, artefact, disturbance, drops, no start/end jitter), for physics tests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+from imupipe.conventions import JOINTS, SEGMENTS
+
+#: Coordinate names a motion generator may be (joints first, then segments).
+COORDINATE_NAMES: tuple[str, ...] = (*JOINTS, *SEGMENTS)
+
+#: Default device ID of the sensor on each segment (8 hex digits, like MTw Awinda IDs).
+DEFAULT_DEVICE_IDS: dict[str, str] = {
+    "shank": "00B4A1C2",
+    "thigh": "00B4A1D7",
+    "trunk": "00B4A1E3",
+    "arm": "00B4A1F0",
+}
+#: Default mounting position of each sensor in its segment frame, as (x anterior, y left, z along) with z given
+#: as a FRACTION of the segment length from the proximal-to-the-foot joint (ankle, knee, hip; for the arm, from
+#: the shoulder downwards, hence negative). x, y in [m] (skin surface: shin anterior, thigh and arm lateral on the
+#: right side, trunk on the lower back).
+DEFAULT_MOUNT_POSITION: dict[str, tuple[float, float, float]] = {
+    "shank": (0.05, -0.02, 0.62),
+    "thigh": (0.0, -0.08, 0.40),
+    "trunk": (-0.12, 0.0, 0.25),
+    "arm": (0.0, -0.05, -0.30),
+}
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """One simulated IMU strapped to one segment.
+
+    Attributes:
+        segment: ``shank``, ``thigh``, ``trunk`` or ``arm``.
+        device_id: 8 hex digits, written into the file name ``<prefix>_<device_id>.txt``.
+        sensor_from_segment_quat_wxyz: Mounting rotation (segment frame -> sensor frame), scalar first. None: the
+            segment's nominal MTw placement (sensor x along the segment, z out of the skin) tilted by a random
+            rotation of ``SynthConfig.mount_tilt_rad``.
+        position_in_segment: (x [m], y [m], z [fraction of segment length]) of the sensor origin in the segment
+            frame (see :data:`DEFAULT_MOUNT_POSITION`). None: that default.
+    """
+
+    segment: str
+    device_id: str
+    sensor_from_segment_quat_wxyz: tuple[float, float, float, float] | None = None
+    position_in_segment: tuple[float, float, float] | None = None
+
+
+def default_sensors(segments: tuple[str, ...] = SEGMENTS) -> tuple[SensorSpec, ...]:
+    """One :class:`SensorSpec` per segment in ``segments`` with the default device IDs."""
+    return tuple(SensorSpec(segment=s, device_id=DEFAULT_DEVICE_IDS[s]) for s in segments)
+
+
+@dataclass(frozen=True)
+class SynthConfig:
+    """Everything that defines a synthetic trial; the same config and seed give the same trial, bit for bit.
+
+    Timing (durations [s]; each repetition's are multiplied by ``1 + U(-jitter, jitter)``):
+        seed: Seed of every random draw (mounts, jitter, noise, bias, artefacts, drops). Typical 0.
+        rate_hz: Sample rate of the simulated MTw [Hz]. Typical 100.
+        n_repetitions: Cycles of stand-to-sit, seated rest, sit-to-stand, standing rest. Typical 3.
+        initial_standing_s: Static standing before the first transition [s] (>= 3 for calibration). Typical 5.
+        stand_to_sit_s, seated_rest_s, sit_to_stand_s, standing_rest_s: Nominal phase durations [s].
+        duration_jitter: Relative jitter of each duration [-]; 0 = identical repetitions. Typical 0.1.
+        amplitude_jitter_rad: Std of the per-repetition change of the seated pose (every joint) [rad]; 0 = the
+            nominal pose every time. Typical 0.03.
+        edge_jitter_samples: Each sensor's file starts up to this many samples after the first and ends up to this
+            many before the last simulated sample (sensors never start together) [samples]. Typical 10.
+
+    Body and motion:
+        height_m: Body height for the anthropometry (segment lengths, Winter's fractions) [m]. Typical 1.75.
+        heading_rad: Yaw of the subject's forward direction in the world (NWU: 0 = facing magnetic north, +pi/2 =
+            facing west) [rad]. None: drawn uniformly from the seed.
+        generator: The coordinate whose value is θ (``thigh``, ``knee``, any joint or segment name).
+        sensors: The simulated IMUs (configurable subset of segments).
+        mount_tilt_rad: Size of the random tilt added to the nominal mounting of sensors without an explicit
+            rotation [rad]; 0 = nominal placement. Typical 0.2.
+
+    Error sources (0 disables each):
+        acc_noise_density_mps2_rthz: Accelerometer white noise density [m/s^2/sqrt(Hz)]; the per-sample std is
+            density * sqrt(rate_hz). MTw: 200 ug/sqrt(Hz) = 1.96e-3.
+        gyr_noise_density_rad_s_rthz: Gyroscope white noise density [rad/s/sqrt(Hz)]. MTw: 0.01 deg/s/sqrt(Hz).
+        mag_noise_density_au_rthz: Magnetometer white noise density [a.u./sqrt(Hz)] (field norm ~1). Typical 5e-4.
+        gyr_bias_std_rad_s: Std of each sensor's constant gyro bias per axis [rad/s]. Typical 0.2 deg/s.
+        gyr_bias_random_walk_rad_s_rts: Bias random walk density [rad/s/sqrt(s)]. Typical 1e-4.
+        acc_bias_std_mps2: Std of each sensor's constant accelerometer bias per axis [m/s^2]. Typical 0.02.
+        artefact_rotation_rad: Peak extra rotation of a sensor relative to its segment during each transition
+            (skin/strap motion, a bump that follows the segment's speed and vanishes at rest) [rad]. Typical 0.03.
+        artefact_translation_m: Peak extra displacement of the sensor in the segment frame [m]. Typical 0.005.
+        mag_dip_rad: Inclination of the Earth's field below the horizontal [rad] (the field points north and down
+            in NWU). Typical 70 deg (Scandinavia).
+        mag_disturbance_au: Field of the chair's dipole at ``mag_disturbance_ref_m`` from it [a.u.]; falls off with
+            the cube of the distance. Typical 0.3.
+        mag_disturbance_ref_m: Reference distance of the dipole strength [m]. Typical 0.25.
+        chair_dipole_in_model_m: Dipole position (x anterior, y left, z up from the floor) in the subject's
+            sagittal frame with the ankle at the origin on the floor [m]: under the seat.
+        drop_bursts_per_s: Rate of dropped-packet bursts per sensor [1/s]; 0 = no drops. Typical 0.3.
+        drop_burst_mean_samples: Mean burst length (geometric) [samples]. Typical 3.
+        counter_start: PacketCounter of the first simulated sample (16-bit, wraps after 65535). Typical 64500.
+        onboard_orientation: Write the sensor's own orientation (``Quat_q0..q3``, the truth plus noise).
+        onboard_orientation_noise_rad: Std of the on-board orientation error per axis [rad]. Typical 0.01.
+    """
+
+    seed: int = 0
+    rate_hz: float = 100.0
+    n_repetitions: int = 3
+    initial_standing_s: float = 5.0
+    stand_to_sit_s: float = 2.5
+    seated_rest_s: float = 3.5
+    sit_to_stand_s: float = 2.2
+    standing_rest_s: float = 3.5
+    duration_jitter: float = 0.1
+    amplitude_jitter_rad: float = 0.03
+    edge_jitter_samples: int = 10
+    height_m: float = 1.75
+    heading_rad: float | None = None
+    generator: str = "thigh"
+    sensors: tuple[SensorSpec, ...] = field(default_factory=default_sensors)
+    mount_tilt_rad: float = 0.2
+    acc_noise_density_mps2_rthz: float = 200e-6 * 9.81
+    gyr_noise_density_rad_s_rthz: float = math.radians(0.01)
+    mag_noise_density_au_rthz: float = 5e-4
+    gyr_bias_std_rad_s: float = math.radians(0.2)
+    gyr_bias_random_walk_rad_s_rts: float = 1e-4
+    acc_bias_std_mps2: float = 0.02
+    artefact_rotation_rad: float = 0.03
+    artefact_translation_m: float = 0.005
+    mag_dip_rad: float = math.radians(70.0)
+    mag_disturbance_au: float = 0.3
+    mag_disturbance_ref_m: float = 0.25
+    chair_dipole_in_model_m: tuple[float, float, float] = (-0.25, 0.0, 0.40)
+    drop_bursts_per_s: float = 0.3
+    drop_burst_mean_samples: float = 3.0
+    counter_start: int = 64500
+    onboard_orientation: bool = True
+    onboard_orientation_noise_rad: float = 0.01
+
+    def __post_init__(self) -> None:
+        problems = []
+        if self.rate_hz <= 0:
+            problems.append(f"rate_hz must be > 0, got {self.rate_hz}")
+        if self.n_repetitions < 0:
+            problems.append(f"n_repetitions must be >= 0, got {self.n_repetitions}")
+        if self.initial_standing_s < 0.5:
+            problems.append(f"initial_standing_s must be >= 0.5, got {self.initial_standing_s}")
+        for name in ("stand_to_sit_s", "sit_to_stand_s", "seated_rest_s", "standing_rest_s"):
+            if getattr(self, name) <= 0:
+                problems.append(f"{name} must be > 0, got {getattr(self, name)}")
+        if not 0 <= self.duration_jitter < 0.5:
+            problems.append(f"duration_jitter must be in [0, 0.5), got {self.duration_jitter}")
+        if self.generator not in COORDINATE_NAMES:
+            problems.append(f"generator must be one of {COORDINATE_NAMES}, got {self.generator!r}")
+        if not 0 <= self.counter_start <= 65535:
+            problems.append(f"counter_start must be in [0, 65535], got {self.counter_start}")
+        segs = [s.segment for s in self.sensors]
+        if any(s not in SEGMENTS for s in segs) or len(set(segs)) != len(segs) or not segs:
+            problems.append(f"sensors must name distinct segments among {SEGMENTS}, got {segs}")
+        ids = [s.device_id for s in self.sensors]
+        if len(set(ids)) != len(ids) or any(len(i) != 8 or not _is_hex(i) for i in ids):
+            problems.append(f"sensor device IDs must be distinct 8-digit hex strings, got {ids}")
+        if problems:
+            raise ValueError("invalid SynthConfig: " + "; ".join(problems))
+
+    def with_(self, **changes: object) -> SynthConfig:
+        """A copy with some fields changed (validated again)."""
+        return replace(self, **changes)  # type: ignore[arg-type]
+
+
+def _is_hex(text: str) -> bool:
+    try:
+        int(text, 16)
+    except ValueError:
+        return False
+    return True
+
+
+#: No error source at all: exact signals, every sample kept, sensors spanning the same samples.
+CLEAN = SynthConfig(
+    duration_jitter=0.0,
+    amplitude_jitter_rad=0.0,
+    edge_jitter_samples=0,
+    heading_rad=0.7,
+    mount_tilt_rad=0.2,
+    acc_noise_density_mps2_rthz=0.0,
+    gyr_noise_density_rad_s_rthz=0.0,
+    mag_noise_density_au_rthz=0.0,
+    gyr_bias_std_rad_s=0.0,
+    gyr_bias_random_walk_rad_s_rts=0.0,
+    acc_bias_std_mps2=0.0,
+    artefact_rotation_rad=0.0,
+    artefact_translation_m=0.0,
+    mag_disturbance_au=0.0,
+    drop_bursts_per_s=0.0,
+    onboard_orientation_noise_rad=0.0,
+)
