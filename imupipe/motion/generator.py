@@ -1,0 +1,221 @@
+"""Choice of the motion generator theta among the coordinates, per phase (seed 004 §5.3.1, §6.1).
+
+For each transition phase and each candidate coordinate the score reports: the direction and net range
+[rad], the signal-to-noise ratio (range / angle uncertainty), the fraction of sample steps against the
+direction, every reversal span (time, size) classified noise or motion (:mod:`imupipe.motion.monotone`) and the
+largest reversal [rad]. A candidate is *monotonic enough* in a phase when every reversal is noise and its SNR
+reaches ``min_snr``. One generator serves the whole trial (``vhc.json`` names one). ``"auto"`` takes, among
+the candidates monotonic enough in every phase, the one that best explains the others: the smallest RMS
+residual of a degree-``degree`` polynomial fit q_j ~ phi_j(theta) of every other coordinate (the very
+constraints of seed eq. 5.1; a generator in which the others are low-order polynomials gives smooth,
+non-stiff reduced dynamics), ties broken by the SNR. The chosen theta is made monotone within its uncertainty
+by weighted isotonic regression, and the departure from the measured theta is reported.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+from numpy.polynomial import legendre as leg
+
+from imupipe.errors import MotionGeneratorError
+from imupipe.motion.monotone import MonotoneTheta, ReversalSpan, monotone_theta, reversal_spans
+
+
+class PhaseLike(Protocol):
+    """Anything with a phase kind and inclusive sample indices (e.g. :class:`imupipe.motion.phases.Phase`)."""
+
+    @property
+    def kind(self) -> str: ...
+
+    @property
+    def start_index(self) -> int: ...
+
+    @property
+    def end_index(self) -> int: ...
+
+
+@dataclass(frozen=True)
+class GeneratorParams:
+    """Settings of :func:`choose_generator`.
+
+    Attributes:
+        reversal_k: A reversal smaller than reversal_k x (1-sigma of the angle difference) is noise (typ. 4).
+        min_snr: Smallest range / uncertainty for a generator (typ. 10).
+        default_std_rad: Angle uncertainty [rad] where ``q_std`` lacks a coordinate (typ. 0.005, ~0.3 deg).
+        candidates: Coordinates considered by ``"auto"``; None = every coordinate given.
+        degree: Polynomial degree of the constraint fit that ranks the monotonic candidates (seed: 3).
+    """
+
+    reversal_k: float = 4.0
+    min_snr: float = 10.0
+    default_std_rad: float = 0.005
+    candidates: tuple[str, ...] | None = None
+    degree: int = 3
+
+
+@dataclass(frozen=True)
+class CandidateScore:
+    """Monotonicity of one coordinate over one phase (angles in [rad])."""
+
+    name: str
+    increasing: bool
+    range_rad: float
+    snr: float
+    reversal_fraction: float
+    largest_reversal_rad: float
+    largest_reversal_noise_rad: float
+    spans: tuple[ReversalSpan, ...]
+    monotonic: bool
+
+    def to_json(self) -> dict[str, Any]:
+        motion = [s.to_json() for s in self.spans if not s.is_noise]
+        return {"name": self.name, "increasing": self.increasing, "range_rad": self.range_rad,
+                "snr": self.snr, "reversal_fraction": self.reversal_fraction,
+                "largest_reversal_rad": self.largest_reversal_rad,
+                "largest_reversal_noise_rad": self.largest_reversal_noise_rad, "monotonic": self.monotonic,
+                "n_noise_reversals": len(self.spans) - len(motion), "motion_reversals": motion}
+
+
+@dataclass(frozen=True)
+class PhaseGenerator:
+    """The generator over one phase: samples ``start_index..end_index`` (inclusive), scores of every
+    candidate, and the chosen theta made monotone (``theta.theta_rad`` has end - start + 1 samples, NaN
+    where the measured theta was NaN)."""
+
+    kind: str
+    start_index: int
+    end_index: int
+    scores: dict[str, CandidateScore]
+    theta: MonotoneTheta
+
+
+@dataclass(frozen=True)
+class GeneratorChoice:
+    """The trial's motion generator ``name`` and, per phase, its monotone theta and the candidates' scores.
+
+    ``constraint_residual_rad``: for ``"auto"`` with several monotonic candidates, each one's RMS residual of
+    the polynomial constraint fit of the other coordinates [rad] (the ranking criterion).
+    """
+
+    name: str
+    phases: tuple[PhaseGenerator, ...]
+    constraint_residual_rad: dict[str, float] = field(default_factory=dict)
+
+    def to_json(self) -> dict[str, Any]:
+        return {"generator": self.name, "constraint_residual_rad": self.constraint_residual_rad, "phases": [
+            {"kind": p.kind, "max_departure_rad": p.theta.max_departure_rad,
+             "rms_departure_rad": p.theta.rms_departure_rad, "max_departure_sigma": p.theta.max_departure_sigma,
+             "candidates": [s.to_json() for s in p.scores.values()]} for p in self.phases]}
+
+
+def score_candidate(name: str, time_s: np.ndarray, q_rad: np.ndarray, std_rad: np.ndarray,
+                    params: GeneratorParams) -> CandidateScore:
+    """Monotonicity, range and SNR of one coordinate over one phase (NaN samples ignored)."""
+    ok = np.isfinite(q_rad)
+    t, x, sd = time_s[ok], q_rad[ok], np.where(np.isfinite(std_rad[ok]), std_rad[ok], params.default_std_rad)
+    if x.size < 3:
+        return CandidateScore(name, True, 0.0, 0.0, 1.0, float("inf"), float("nan"), (), False)
+    edge = max(1, x.size // 20)
+    net = float(np.median(x[-edge:]) - np.median(x[:edge]))
+    increasing = net >= 0.0
+    steps = np.diff(x) * (1.0 if increasing else -1.0)
+    spans = tuple(reversal_spans(t, x, sd, increasing, params.reversal_k))
+    big = max(spans, key=lambda s: s.size_rad / s.noise_rad, default=None)
+    snr = abs(net) / float(np.median(sd))
+    monotonic = all(s.is_noise for s in spans) and snr >= params.min_snr
+    return CandidateScore(name, increasing, abs(net), float(snr), float(np.mean(steps < 0)),
+                          big.size_rad if big else 0.0, big.noise_rad if big else 0.0, spans, monotonic)
+
+
+def choose_generator(time_s: np.ndarray, q: Mapping[str, np.ndarray], q_std: Mapping[str, np.ndarray],
+                     phases: Sequence[PhaseLike], *, generator: str = "auto",
+                     params: GeneratorParams | None = None) -> GeneratorChoice:
+    """Choose the motion generator theta and make it monotone in every phase.
+
+    Args:
+        time_s: Sample times (N,) [s].
+        q: Angles (N,) [rad] by coordinate name.
+        q_std: Their 1-sigma uncertainty (N,) [rad]; missing names use ``params.default_std_rad``.
+        phases: The transitions to use (anything with ``kind``, ``start_index``, ``end_index``), e.g.
+            ``PhasesResult.transitions``.
+        generator: A coordinate name, or ``"auto"``.
+        params: :class:`GeneratorParams`.
+
+    Raises:
+        MotionGeneratorError: No phase given, an unknown name, or no coordinate monotonic enough (the message
+            names each candidate's largest reversal against its noise level).
+    """
+    p = params or GeneratorParams()
+    t = np.asarray(time_s, dtype=float)
+    if not phases:
+        raise MotionGeneratorError("no transition phase to choose a motion generator on; check phases.json")
+    names = list(p.candidates or q) if generator == "auto" else [generator]
+    missing = [n for n in names if n not in q]
+    if missing:
+        raise MotionGeneratorError(f"motion generator candidate(s) {missing} not among the coordinates {sorted(q)}")
+    qa_all = {n: np.asarray(v, dtype=float) for n, v in q.items()}
+    qa = {n: qa_all[n] for n in names}
+    sd = {n: np.asarray(q_std[n], dtype=float) if n in q_std else np.full(t.size, p.default_std_rad)
+          for n in names}
+    per_phase = []
+    for ph in phases:
+        sl = slice(ph.start_index, ph.end_index + 1)
+        per_phase.append({n: score_candidate(n, t[sl], qa[n][sl], sd[n][sl], p) for n in names})
+    good = [n for n in names if all(sc[n].monotonic for sc in per_phase)]
+    if not good:
+        raise MotionGeneratorError(_no_generator_message(names, phases, per_phase, p))
+    if len(good) > 1:
+        resid = {n: _constraint_residual(n, t, qa_all, sd[n], phases, per_phase, p) for n in good}
+        name = min(good, key=lambda n: (resid[n], -min(sc[n].snr for sc in per_phase)))
+    else:
+        name, resid = good[0], {}
+    out = []
+    for ph, sc in zip(phases, per_phase, strict=True):
+        sl = slice(ph.start_index, ph.end_index + 1)
+        out.append(PhaseGenerator(ph.kind, ph.start_index, ph.end_index, sc,
+                                  _monotone_with_nan(qa[name][sl], sd[name][sl], sc[name].increasing, p)))
+    return GeneratorChoice(name, tuple(out), {n: float(r) for n, r in resid.items()})
+
+
+def _constraint_residual(name: str, t: np.ndarray, q: dict[str, np.ndarray], sd: np.ndarray,
+                         phases: Sequence[PhaseLike], per_phase: list[dict[str, CandidateScore]],
+                         p: GeneratorParams) -> float:
+    """RMS [rad] over phases and other coordinates of q_j - phi_j(theta), phi_j of degree ``p.degree``."""
+    sq: list[float] = []
+    for ph, sc in zip(phases, per_phase, strict=True):
+        sl = slice(ph.start_index, ph.end_index + 1)
+        th = _monotone_with_nan(q[name][sl], sd[sl], sc[name].increasing, p).theta_rad
+        for other, values in q.items():
+            y = values[sl]
+            ok = np.isfinite(th) & np.isfinite(y)
+            if other == name or ok.sum() <= p.degree + 1 or np.ptp(th[ok]) <= 0:
+                continue
+            x = 2.0 * (th[ok] - th[ok].min()) / np.ptp(th[ok]) - 1.0
+            fit = leg.legval(x, leg.legfit(x, y[ok], p.degree))
+            sq.append(float(np.mean((y[ok] - fit) ** 2)))
+    return float(np.sqrt(np.mean(sq))) if sq else 0.0
+
+
+def _monotone_with_nan(x: np.ndarray, sd: np.ndarray, increasing: bool, p: GeneratorParams) -> MonotoneTheta:
+    ok = np.isfinite(x)
+    sd = np.where(np.isfinite(sd), sd, p.default_std_rad)
+    m = monotone_theta(x[ok], sd[ok], increasing)
+    full = np.full(x.shape, np.nan)
+    full[ok] = m.theta_rad
+    return MonotoneTheta(full, increasing, m.max_departure_rad, m.rms_departure_rad, m.max_departure_sigma)
+
+
+def _no_generator_message(names: list[str], phases: Sequence[PhaseLike], per_phase: list[dict[str, CandidateScore]],
+                          p: GeneratorParams) -> str:
+    worst = []
+    for n in names:
+        i = int(np.argmax([sc[n].largest_reversal_rad / max(sc[n].largest_reversal_noise_rad, 1e-12)
+                           for sc in per_phase]))
+        s = per_phase[i][n]
+        worst.append(f"{n} reverses {s.largest_reversal_rad:.3g} rad vs noise {s.largest_reversal_noise_rad:.2g} rad "
+                     f"(k={p.reversal_k:g}) in {phases[i].kind} #{i}, SNR {s.snr:.3g}")
+    return "no coordinate is monotonic enough to be the motion generator: " + "; ".join(worst)

@@ -1,0 +1,254 @@
+"""Least-squares fit of the virtual holonomic constraints q_j = phi_j(theta) (seed 004 eqs. 4.31, 5.1).
+
+Per transition phase and pooled over every repetition of a kind, each coordinate j is fitted as a degree-d
+polynomial of the monotone generator theta (:mod:`imupipe.motion.generator`) in the scaled Legendre basis
+(:mod:`imupipe.vhc.basis`), optionally with equality constraints phi_j(theta_rest) = q_j_rest at the rest
+poses on either side of the phase. Diagnostics:
+
+* ``rms_residual_rad``: RMS of q_j - phi_j(theta) over the phase;
+* ``velocity_rms_rad_s``: RMS of qd_j - phi_j'(theta) theta_dot (consistency of the constraint with the
+  measured velocities; theta_dot is the generator's measured velocity);
+* ``condition_number`` of the scaled design matrix and ``monomial_roundoff_rad``, the rounding error bound of
+  evaluating the contract coefficients over the range;
+* pooled: ``per_repetition_spread_rad`` (RMS over each repetition's theta samples between its own fit and the
+  pooled one) and ``leave_one_out_rms_rad`` (RMS error on each repetition of the pooled fit without it).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from imupipe.errors import MotionGeneratorError
+from imupipe.motion.generator import GeneratorChoice
+from imupipe.vhc.basis import SyncFunction, constrained_lstsq, legendre_design, monomial_roundoff_bound
+
+
+@dataclass(frozen=True)
+class VhcParams:
+    """Settings of :func:`fit_vhc`.
+
+    Attributes:
+        degree: Polynomial degree d of every phi_j (seed: 3).
+        constrain_rest_poses: Force phi_j through the rest poses before and after each phase.
+        rest_window_s: Length [s] of the rest windows whose medians give those poses (typ. 0.3).
+    """
+
+    degree: int = 3
+    constrain_rest_poses: bool = False
+    rest_window_s: float = 0.3
+
+
+@dataclass(frozen=True)
+class ConstraintFit:
+    """The synchronisation functions of one phase or of one pooled kind, with diagnostics (angles [rad])."""
+
+    kind: str
+    theta_range: tuple[float, float]
+    functions: dict[str, SyncFunction]
+    rms_residual_rad: dict[str, float]
+    condition_number: float
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+
+    def coefficients(self) -> dict[str, list[float]]:
+        """Contract coefficients: powers of the unscaled theta [rad], low to high, per coordinate."""
+        return {k: [float(c) for c in f.monomial_coefficients()] for k, f in self.functions.items()}
+
+    def evaluate(self, theta_rad: np.ndarray) -> dict[str, np.ndarray]:
+        return {k: f(theta_rad) for k, f in self.functions.items()}
+
+    def monomial_roundoff_rad(self) -> float:
+        """Largest rounding error [rad] of evaluating the contract coefficients over the theta range."""
+        return max(monomial_roundoff_bound(f.monomial_coefficients(), *self.theta_range)
+                   for f in self.functions.values())
+
+    def shape(self) -> dict[str, dict[str, float]]:
+        """Per coordinate over the theta range: min and max of phi [rad], max |phi'| and max |phi''|.
+
+        A constraint leaving the physical range (|phi| > pi) or with a huge curvature is what made the seed's
+        reduced dynamics stiff (§6.1).
+        """
+        th = np.linspace(*self.theta_range, 101)
+        out = {}
+        for k, f in self.functions.items():
+            v = f(th)
+            out[k] = {"min_rad": float(v.min()), "max_rad": float(v.max()),
+                      "max_abs_d1": float(np.max(np.abs(f.d1(th)))), "max_abs_d2": float(np.max(np.abs(f.d2(th))))}
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return _clean({"kind": self.kind, "theta_range": list(self.theta_range),
+                       "coefficients": self.coefficients(), "rms_residual_rad": self.rms_residual_rad,
+                       "condition_number": self.condition_number, "shape": self.shape(),
+                       "monomial_roundoff_rad": self.monomial_roundoff_rad(), **self.diagnostics})
+
+
+@dataclass(frozen=True)
+class VhcResult:
+    """Fitted constraints: ``phases`` one per transition (time order), ``pooled`` one per kind."""
+
+    generator: str
+    degree: int
+    phases: tuple[ConstraintFit, ...]
+    pooled: tuple[ConstraintFit, ...]
+
+    def to_json(self) -> dict[str, Any]:
+        """The contract's ``vhc.json``."""
+        return {"generator": self.generator, "degree": self.degree,
+                "phases": [p.to_json() for p in self.phases], "pooled": [p.to_json() for p in self.pooled]}
+
+
+def _clean(obj: Any) -> Any:
+    """NaN / inf -> None and numpy scalars -> float, for strict JSON."""
+    if isinstance(obj, dict):
+        return {k: _clean(v) for k, v in obj.items()}
+    if isinstance(obj, list | tuple):
+        return [_clean(v) for v in obj]
+    if isinstance(obj, float | np.floating):
+        return float(obj) if np.isfinite(obj) else None
+    return obj
+
+
+def fit_constraints(kind: str, theta_rad: np.ndarray, q: Mapping[str, np.ndarray], generator: str, degree: int,
+                    *, theta_range: tuple[float, float] | None = None,
+                    rest: Sequence[tuple[float, Mapping[str, float]]] = ()) -> ConstraintFit:
+    """Fit phi_j for every coordinate on samples (theta_i, q_j,i); NaN samples are skipped per coordinate.
+
+    Args:
+        kind: Phase kind (label only).
+        theta_rad: Monotone generator samples (M,) [rad].
+        q: Coordinates (M,) [rad] by name.
+        generator: Name of the generator's own coordinate (phi = theta exactly).
+        degree: Polynomial degree d.
+        theta_range: Scaling range [lo, hi] [rad]; default the samples' (and rest poses') extent.
+        rest: Equality constraints, each (theta_rest, {name: q_rest}) [rad].
+    """
+    th = np.asarray(theta_rad, dtype=float)
+    ok_t = np.isfinite(th)
+    if ok_t.sum() < degree + 1:
+        raise MotionGeneratorError(f"{kind}: {int(ok_t.sum())} finite generator samples cannot fit degree {degree}")
+    ends = [th[ok_t].min(), th[ok_t].max(), *(r[0] for r in rest)]
+    lo, hi = theta_range or (float(min(ends)), float(max(ends)))
+    if not hi > lo:
+        raise MotionGeneratorError(f"{kind}: the generator does not move (theta range [{lo:.3g}, {hi:.3g}] rad)")
+    funcs: dict[str, SyncFunction] = {}
+    rms: dict[str, float] = {}
+    cond = float(np.linalg.cond(legendre_design(th[ok_t], lo, hi, degree)))
+    for name, values in q.items():
+        y = np.asarray(values, dtype=float)
+        ok = ok_t & np.isfinite(y)
+        if name == generator:
+            funcs[name] = SyncFunction.identity(lo, hi, degree)
+        elif ok.sum() >= degree + 1:
+            a = legendre_design(th[ok], lo, hi, degree)
+            pts = [(t_r, pose[name]) for t_r, pose in rest if np.isfinite(pose.get(name, np.nan))]
+            cm = legendre_design(np.array([t for t, _ in pts]), lo, hi, degree) if pts else None
+            dv = np.array([v for _, v in pts]) if pts else None
+            funcs[name] = SyncFunction(lo, hi, constrained_lstsq(a, y[ok], cm, dv))
+        else:
+            continue
+        rms[name] = float(np.sqrt(np.mean((y[ok] - funcs[name](th[ok])) ** 2)))
+    return ConstraintFit(kind, (lo, hi), funcs, rms, cond)
+
+
+def velocity_residual(fit: ConstraintFit, theta_rad: np.ndarray, theta_dot_rad_s: np.ndarray,
+                      qd: Mapping[str, np.ndarray]) -> dict[str, float]:
+    """RMS [rad/s] of qd_j - phi_j'(theta) theta_dot per coordinate (NaN samples skipped)."""
+    out = {}
+    for name, f in fit.functions.items():
+        if name not in qd:
+            continue
+        r = np.asarray(qd[name], dtype=float) - f.d1(theta_rad) * theta_dot_rad_s
+        r = r[np.isfinite(r)]
+        out[name] = float(np.sqrt(np.mean(r**2))) if r.size else float("nan")
+    return out
+
+
+def _rms_between(a: ConstraintFit, b: ConstraintFit, theta_rad: np.ndarray) -> dict[str, float]:
+    th = theta_rad[np.isfinite(theta_rad)]
+    return {k: float(np.sqrt(np.mean((a.functions[k](th) - b.functions[k](th)) ** 2)))
+            for k in a.functions if k in b.functions}
+
+
+def _rest_pose(q: Mapping[str, np.ndarray], generator: str, window: np.ndarray) -> tuple[float, dict[str, float]] | None:
+    """(theta_rest, {name: q_rest}) from the medians over the samples in ``window``; None without data."""
+    sel = window & np.isfinite(q[generator])
+    if sel.sum() < 2:
+        return None
+    return float(np.median(q[generator][sel])), {k: float(np.nanmedian(v[sel])) for k, v in q.items()}
+
+
+def fit_vhc(time_s: np.ndarray, q: Mapping[str, np.ndarray], qd: Mapping[str, np.ndarray],
+            choice: GeneratorChoice, *, params: VhcParams | None = None) -> VhcResult:
+    """Fit q_j = phi_j(theta) per phase and pooled per kind (seed 004 eq. 5.1, default degree 3).
+
+    Args:
+        time_s: Sample times (N,) [s].
+        q: Angles (N,) [rad] by coordinate name (every one is fitted).
+        qd: Their velocities (N,) [rad/s] (for the consistency check; may be empty).
+        choice: The motion generator and its monotone theta per phase (:func:`choose_generator`).
+        params: :class:`VhcParams`.
+    """
+    p = params or VhcParams()
+    t = np.asarray(time_s, dtype=float)
+    qa = {k: np.asarray(v, dtype=float) for k, v in q.items()}
+    g = choice.name
+    fits, samples = [], []
+    for ph in choice.phases:
+        sl = slice(ph.start_index, ph.end_index + 1)
+        th = ph.theta.theta_rad
+        rest = []
+        if p.constrain_rest_poses:
+            t0, t1 = t[ph.start_index], t[ph.end_index]
+            windows = ((t >= t0 - p.rest_window_s) & (t < t0), (t > t1) & (t <= t1 + p.rest_window_s))
+            rest = [r for r in (_rest_pose(qa, g, w) for w in windows) if r is not None]
+        qs = {k: v[sl] for k, v in qa.items()}
+        fit = fit_constraints(ph.kind, th, qs, g, p.degree, rest=rest)
+        diag: dict[str, Any] = {"start_s": float(t[ph.start_index]), "end_s": float(t[ph.end_index]),
+                                "rest_constraints": len(rest)}
+        if g in qd:
+            qds = {k: np.asarray(v, dtype=float)[sl] for k, v in qd.items()}
+            diag["velocity_rms_rad_s"] = velocity_residual(fit, th, qds[g], qds)
+        fits.append(ConstraintFit(fit.kind, fit.theta_range, fit.functions, fit.rms_residual_rad,
+                                  fit.condition_number, diag))
+        samples.append((ph.kind, th, qs, rest))
+    pooled = tuple(_pooled(kind, fits, samples, g, p.degree) for kind in dict.fromkeys(f.kind for f in fits))
+    return VhcResult(g, p.degree, tuple(fits), pooled)
+
+
+def _pooled(kind: str, fits: list[ConstraintFit], samples: list[tuple[str, np.ndarray, dict, list]],
+            generator: str, degree: int) -> ConstraintFit:
+    """Pooled fit of one kind with per-repetition spread and leave-one-repetition-out error."""
+    idx = [i for i, s in enumerate(samples) if s[0] == kind]
+
+    def stack(ids: list[int]) -> tuple[np.ndarray, dict[str, np.ndarray], list]:
+        th = np.concatenate([samples[i][1] for i in ids])
+        qs = {k: np.concatenate([samples[i][2][k] for i in ids]) for k in samples[ids[0]][2]}
+        return th, qs, [r for i in ids for r in samples[i][3]]
+
+    lo = min(fits[i].theta_range[0] for i in idx)
+    hi = max(fits[i].theta_range[1] for i in idx)
+    th, qs, rest = stack(idx)
+    pool = fit_constraints(kind, th, qs, generator, degree, theta_range=(lo, hi), rest=rest)
+    spread_sq: dict[str, list[float]] = {}
+    loo_sq: dict[str, list[float]] = {}
+    for i in idx:
+        for k, v in _rms_between(fits[i], pool, samples[i][1]).items():
+            spread_sq.setdefault(k, []).append(v**2)
+        if len(idx) < 2:
+            continue
+        others = [j for j in idx if j != i]
+        th_o, qs_o, rest_o = stack(others)
+        loo = fit_constraints(kind, th_o, qs_o, generator, degree, theta_range=(lo, hi), rest=rest_o)
+        th_i = samples[i][1]
+        for k, f in loo.functions.items():
+            r = samples[i][2][k] - f(th_i)
+            loo_sq.setdefault(k, []).append(float(np.nanmean(r**2)))
+    diag = {"n_repetitions": len(idx),
+            "per_repetition_spread_rad": {k: float(np.sqrt(np.mean(v))) for k, v in spread_sq.items()},
+            "leave_one_out_rms_rad": {k: float(np.sqrt(np.mean(v))) for k, v in loo_sq.items()}
+            if len(idx) >= 2 else None}
+    return ConstraintFit(kind, (lo, hi), pool.functions, pool.rms_residual_rad, pool.condition_number, diag)
