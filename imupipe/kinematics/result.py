@@ -1,0 +1,85 @@
+"""The angles stage's result: joint and segment angles with rates, accelerations, std and the calibration."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..conventions import JOINTS, SEGMENTS
+from .calibration import SensorCalibration
+from .static import StaticWindow
+
+#: The eight coordinates of the contract, joints first, then segments.
+ANGLE_NAMES: tuple[str, ...] = JOINTS + SEGMENTS
+
+
+@dataclass(frozen=True)
+class AnglesResult:
+    """Sagittal joint and segment angles on the common time base.
+
+    Sign convention (contract, ``imupipe.conventions``): every angle is a rotation about the mediolateral axis
+    pointing left (+y, right-hand rule) [rad], zero standing upright; segment angles are absolute
+    (``thigh`` < 0 seated), joint angles relative to the parent: ``ankle = shank``, ``knee = thigh - shank``,
+    ``hip = trunk - thigh``, ``shoulder = arm - trunk``.
+
+    Attributes:
+        time_s: (N,) time [s], 0 at the first common sample.
+        q: Name -> (N,) smoothed angle [rad], over :data:`ANGLE_NAMES`; all NaN where unavailable.
+        qd: Name -> (N,) angular rate [rad/s].
+        qdd: Name -> (N,) angular acceleration [rad/s^2].
+        q_std: Name -> (N,) 1-sigma of ``q`` [rad]: measurement (fused tilt about the ML axis + noise floor) and
+            calibration offset, never credited below one measurement; joint variances add the two segments'.
+        q_measured: Name -> (N,) unsmoothed angle from the calibrated orientations [rad].
+        available: Names with data, in :data:`ANGLE_NAMES` order.
+        unavailable: Name -> reason (no sensor, calibration refused, parent missing).
+        calibration: Segment -> :class:`SensorCalibration` of its sensor.
+        static_window: The static upright window used.
+        parent_from_child_quat_wxyz: Joint (``knee``, ``hip``, ``shoulder``) -> (N, 4) 3D orientation of the
+            child segment frame relative to the parent's, scalar first. It uses the fused headings, so it carries
+            their inconsistency (see ``diagnostics['heading_offset_rad']``); the sagittal angles do not.
+        world_from_segment_quat_wxyz: Segment -> (N, 4) calibrated segment orientation, scalar first.
+        diagnostics: ``heading_offset_rad`` (per joint, median heading difference between the parent's and the
+            child's mediolateral axes: the fused headings' inconsistency), ``measurement_std_rad`` and
+            ``calibration_std_rad`` per segment, ``notes``.
+    """
+
+    time_s: np.ndarray
+    q: dict[str, np.ndarray]
+    qd: dict[str, np.ndarray]
+    qdd: dict[str, np.ndarray]
+    q_std: dict[str, np.ndarray]
+    q_measured: dict[str, np.ndarray]
+    available: tuple[str, ...]
+    unavailable: dict[str, str]
+    calibration: dict[str, SensorCalibration]
+    static_window: StaticWindow
+    parent_from_child_quat_wxyz: dict[str, np.ndarray] = field(default_factory=dict)
+    world_from_segment_quat_wxyz: dict[str, np.ndarray] = field(default_factory=dict)
+    diagnostics: dict[str, Any] = field(default_factory=dict)
+
+    def to_pandas(self) -> Any:
+        """A DataFrame indexed by ``time_s`` with ``<name>``, ``<name>_dot``, ``<name>_ddot``, ``<name>_std``."""
+        import pandas as pd
+
+        cols: dict[str, np.ndarray] = {}
+        for name in ANGLE_NAMES:
+            cols[name] = self.q[name]
+            cols[f"{name}_dot"] = self.qd[name]
+            cols[f"{name}_ddot"] = self.qdd[name]
+            cols[f"{name}_std"] = self.q_std[name]
+        return pd.DataFrame(cols, index=pd.Index(self.time_s, name="time_s"))
+
+    def summary(self) -> dict[str, Any]:
+        """JSON-ready summary: availability, reasons, calibration residuals, static window."""
+        return {
+            "available": list(self.available),
+            "unavailable": dict(self.unavailable),
+            "static_window_s": [self.static_window.start_s, self.static_window.end_s],
+            "static_window_source": self.static_window.source,
+            "calibration": {seg: cal.to_dict() for seg, cal in self.calibration.items()},
+            "heading_offset_deg": {
+                k: float(np.degrees(v)) for k, v in self.diagnostics.get("heading_offset_rad", {}).items()
+            },
+        }

@@ -1,0 +1,44 @@
+"""End to end on synthetic recordings: synth -> MT Manager files -> read_trial -> fuse_trial -> compute_angles.
+
+The synthetic trials carry MTw-like noise, gyro bias and its random walk, accelerometer bias, an unknown mounting
+(0.2 rad tilt off nominal), 0.03 rad skin-motion artefacts, a magnetic dipole at the chair and dropped packets.
+Targets (issue 3): sagittal segment angles <= 1.0 deg RMS, joint angles <= 1.5 deg RMS, on every seed.
+"""
+
+import numpy as np
+import pytest
+
+from imupipe.fusion import fuse_trial
+from imupipe.io.trial import read_trial
+from imupipe.kinematics import AnglesParams, compute_angles
+from imupipe.synth import SynthConfig, generate_trial, write_trial
+
+SEGMENT_NAMES = ("shank", "thigh", "trunk", "arm")
+JOINT_NAMES = ("ankle", "knee", "hip", "shoulder")
+
+
+def _rms_deg(a, b):
+    return float(np.degrees(np.sqrt(np.nanmean((a - b) ** 2))))
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_synthetic_trials_meet_the_angle_targets(tmp_path, seed):
+    synth = generate_trial(SynthConfig(seed=seed))
+    folder = write_trial(synth, tmp_path / "trial")
+    trial = read_trial(folder, sensors={dev: s.segment for dev, s in synth.sensors.items()})
+    fusion = fuse_trial(trial)
+    res = compute_angles(trial, fusion, AnglesParams())
+    common = synth.common
+    assert trial.n_samples == int(common.sum()) and res.unavailable == {}
+    for i, name in enumerate(SEGMENT_NAMES):
+        assert _rms_deg(res.q[name], synth.segment_angles[common, i]) <= 1.0, name
+        # q_std is honest to within a factor of 2.5 (errors are coherent: mostly calibration and artefact).
+        z = (res.q[name] - synth.segment_angles[common, i]) / res.q_std[name]
+        assert 0.4 < np.sqrt(np.mean(z**2)) < 2.5, name
+    for i, name in enumerate(JOINT_NAMES):
+        assert _rms_deg(res.q[name], synth.q[common, i]) <= 1.5, name
+        assert np.sqrt(np.mean((res.qd[name] - synth.qd[common, i]) ** 2)) < 0.1  # rad/s
+    for seg, cal in res.calibration.items():
+        true_mount = next(s for s in synth.sensors.values() if s.segment == seg).sensor_from_segment_quat_wxyz
+        w = abs(float(np.dot(true_mount, cal.sensor_from_segment_quat_wxyz)))
+        assert np.degrees(2 * np.arccos(min(1.0, w))) < 3.0, seg  # mounting recovered, sign included
