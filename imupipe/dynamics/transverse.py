@@ -1,0 +1,184 @@
+"""Transverse coordinates, partial feedback linearisation and the transverse linearisation, seed 004
+eq. (4.45)-(4.64), for any number of joints n with one passive joint.
+
+With ``theta = q_g`` (the generator) and ``O`` the other joints, ``y = q_O - Phi_O(theta)`` (eq. 4.45; here the
+eliminated excessive coordinate is the generator's own, ``y_g = 0``), so ``q = Phi(theta) + E y``,
+``qd = Phi' thetad + E yd``, ``qdd = Phi' thetadd + Phi'' thetad^2 + E ydd`` with ``E = I[:, O]`` (eq. 4.48-4.49:
+``L = [E, Phi']``, ``N = Phi'' thetad^2``). Then (eq. 4.52-4.55), with ``S = E^T - Phi_O' e_g^T``,
+
+    ydd = K u + R,   K = S M^-1 B,   R = -S M^-1 (C qd + G) - Phi_O'' thetad^2,   u = K^-1 (v - R) => ydd = v.
+
+The passive row ``P = B_perp rnea(q, qd, qdd) = 0`` gives (eq. 4.58) ``alpha thetadd + beta thetad^2 + gamma =
+W`` with ``W = alpha thetadd + beta thetad^2 + gamma - P``, zero at ``y = yd = v = 0``; exactly,
+
+    g_y = -B_perp dtau/dq E,   g_yd = -B_perp dtau/dqd E,   g_v = -B_perp M E     (Pinocchio RNEA derivatives)
+
+on the orbit (eq. 4.61), and with ``x_perp = [I, y, yd]`` (eq. 4.59), eq. (4.43) linearised gives (4.62)-(4.64):
+``a11 = -2 thetad beta/alpha``, ``a12 = 2 thetad g_y/alpha``, ``a13 = 2 thetad g_yd/alpha`` (the seed prints g_y
+for a13), ``b1 = 2 thetad g_v/alpha``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import minimize_scalar
+
+from imupipe.errors import ModelError
+
+from .model import PlanarModel
+from .orbit import Orbit
+from .reduced import VirtualConstraint
+
+
+@dataclass(frozen=True, eq=False)
+class TransverseSystem:
+    """``d/dt x_perp = A(t) x_perp + B(t) v`` along ``orbit`` (eq. 4.62) plus the maps to and from the full state.
+
+    Attributes:
+        model: The planar model.
+        vhc: The virtual constraint ``q = Phi(theta)``.
+        orbit: The nominal solution ``theta*(t)`` (``A``, ``B`` are T-periodic for a periodic orbit).
+    """
+
+    model: PlanarModel
+    vhc: VirtualConstraint
+    orbit: Orbit
+    _last: list = field(default_factory=list, init=False, repr=False, compare=False)
+
+    @property
+    def n_states(self) -> int:
+        return 2 * self.model.n - 1
+
+    @property
+    def n_inputs(self) -> int:
+        return self.model.n - 1
+
+    @property
+    def period_s(self) -> float:
+        return self.orbit.period_s
+
+    # ----- linearisation -----------------------------------------------------------------------------------
+    def g_terms(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(g_y, g_yd, g_v)`` (each (n-1,)) on the orbit at time ``t`` (eq. 4.61), exact."""
+        th, thd, thdd = self.orbit.state(t)
+        phi, dphi, ddphi = self.vhc.phi(th), self.vhc.phi(th, 1), self.vhc.phi(th, 2)
+        dtau_dq, dtau_dv, mass = self.model.inverse_dynamics_derivatives(phi, dphi * thd, dphi * thdd + ddphi * thd**2)
+        p, others = self.model.passive_index, list(self.vhc.other_indices)
+        return -dtau_dq[p, others], -dtau_dv[p, others], -mass[p, others]
+
+    def matrices(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        """``(A(t), B(t))``, shapes (2n-1, 2n-1) and (2n-1, n-1) (eq. 4.63-4.64).
+
+        The last evaluation is cached, so ``A(t)`` followed by ``B(t)`` costs one evaluation.
+        """
+        cache = self._last
+        if cache and cache[0] == t:
+            return cache[1].copy(), cache[2].copy()
+        a, b = self._matrices(t)
+        cache[:] = [t, a, b]
+        return a.copy(), b.copy()
+
+    def _matrices(self, t: float) -> tuple[np.ndarray, np.ndarray]:
+        m = self.n_inputs
+        th, thd, _ = self.orbit.state(t)
+        alpha, beta, _ = self.orbit.reduced.coefficients(th)
+        g_y, g_yd, g_v = self.g_terms(t)
+        k = 2.0 * thd / alpha
+        a = np.zeros((2 * m + 1, 2 * m + 1))
+        a[0, 0] = -k * beta
+        a[0, 1 : m + 1] = k * g_y
+        a[0, m + 1 :] = k * g_yd
+        a[1 : m + 1, m + 1 :] = np.eye(m)
+        b = np.zeros((2 * m + 1, m))
+        b[0] = k * g_v
+        b[m + 1 :] = np.eye(m)
+        return a, b
+
+    def A(self, t: float) -> np.ndarray:
+        return self.matrices(t)[0]
+
+    def B(self, t: float) -> np.ndarray:
+        return self.matrices(t)[1]
+
+    def sample(self, t_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, A, B)`` on ``t_s`` (default: the orbit's grid): shapes (N,), (N, 2n-1, 2n-1), (N, 2n-1, n-1)."""
+        t = self.orbit.t_s if t_s is None else np.asarray(t_s, float)
+        mats = [self.matrices(float(ti)) for ti in t]
+        return t, np.array([a for a, _ in mats]), np.array([b for _, b in mats])
+
+    # ----- coordinates and feedback ------------------------------------------------------------------------
+    def coordinates(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``x_perp = [I(theta, thetad), y, yd]`` (2n-1,) of a full state (eq. 4.59)."""
+        g, others = self.vhc.generator_index, list(self.vhc.other_indices)
+        th, thd = float(q[g]), float(qd[g])
+        y = np.asarray(q, float)[others] - self.vhc.phi(th)[others]
+        yd = np.asarray(qd, float)[others] - self.vhc.phi(th, 1)[others] * thd
+        return np.concatenate([[float(self.orbit.integral.value(th, thd))], y, yd])
+
+    def phase(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Orbit time ``tau`` [s] of the point of the orbit nearest to ``(theta, thetad)`` in the phase plane:
+        the moving Poincare section through a full state (seed 004 Sec. 4.5.3)."""
+        g = self.vhc.generator_index
+        p = np.array([q[g], qd[g]], float)
+        o = self.orbit
+        d2 = (o.theta - p[0]) ** 2 + (o.thetadot - p[1]) ** 2
+        i = int(np.argmin(d2))
+        dt = o.t_s[1] - o.t_s[0]
+
+        def dist2(t: float) -> float:
+            th, thd, _ = o.state(t)
+            return (th - p[0]) ** 2 + (thd - p[1]) ** 2
+
+        res = minimize_scalar(dist2, bounds=(o.t_s[i] - dt, o.t_s[i] + dt), method="bounded",
+                              options={"xatol": 1e-12})
+        return o.wrap(float(res.x))
+
+    def transverse_state(self, q: np.ndarray, qd: np.ndarray) -> tuple[float, np.ndarray]:
+        """``(tau, x_perp)`` of a full state ``(q, qd)``."""
+        return self.phase(q, qd), self.coordinates(q, qd)
+
+    def periodic_feedback(self, gain: Callable[[float], np.ndarray]) -> Callable[[np.ndarray, np.ndarray], np.ndarray]:
+        """``v(q, qd) = gain(tau) x_perp`` with ``tau`` the phase of the state (e.g. a periodic LQR gain
+        ``K(t)`` of shape (n-1, 2n-1) evaluated on the moving Poincare section)."""
+
+        def v(q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+            tau, x = self.transverse_state(q, qd)
+            return np.asarray(gain(tau)) @ x
+
+        return v
+
+    def pfl_terms(self, q: np.ndarray, qd: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(K, R)`` of ``ydd = K u + R`` (eq. 4.52-4.54), shapes (n-1, n-1) and (n-1,)."""
+        model, g, others = self.model, self.vhc.generator_index, list(self.vhc.other_indices)
+        th, thd = float(q[g]), float(qd[g])
+        s = np.eye(model.n)[others]
+        s[:, g] -= self.vhc.phi(th, 1)[others]
+        minv = model.M_inverse(q)
+        k = s @ minv @ model.B
+        r = -s @ minv @ model.nonlinear_effects(q, qd) - self.vhc.phi(th, 2)[others] * thd**2
+        return k, r
+
+    def feedback_torque(self, q: np.ndarray, qd: np.ndarray, v: np.ndarray) -> np.ndarray:
+        """Actuator efforts ``u = K^-1 (v - R)`` (n-1,) that give ``ydd = v`` (eq. 4.55)."""
+        k, r = self.pfl_terms(q, qd)
+        try:
+            return np.linalg.solve(k, np.asarray(v, float) - r)
+        except np.linalg.LinAlgError as err:
+            raise ModelError("partial feedback linearisation: K(y, theta) is singular at this state") from err
+
+
+def transverse_linearisation(model: PlanarModel, vhc: VirtualConstraint, orbit: Orbit) -> TransverseSystem:
+    """Build the transverse linearisation of ``model`` under ``vhc`` along ``orbit`` (eq. 4.59-4.64)."""
+    if tuple(vhc.joint_names) != model.joint_names:
+        raise ModelError("transverse linearisation: the VHC and the model name different joints")
+    ovhc = orbit.reduced.vhc
+    if ovhc.generator != vhc.generator or ovhc.coefficients.shape != vhc.coefficients.shape or not np.array_equal(
+        ovhc.coefficients, vhc.coefficients
+    ):
+        raise ModelError("transverse linearisation: the orbit solves the reduced dynamics of a different VHC")
+    if model.n < 2:
+        raise ModelError("transverse linearisation needs n >= 2 joints")
+    return TransverseSystem(model, vhc, orbit)
