@@ -1,0 +1,25 @@
+"""Paths of the real Xsens files vendored under tests/fixtures/xsens, and small helpers of the ingestion tests."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+FIXTURES = Path(__file__).resolve().parents[1] / "fixtures" / "xsens"
+OPENSENSE = FIXTURES / "opensense_example"
+OPENSIM = FIXTURES / "opensim_fixtures"
+ALL_REAL_EXPORTS = sorted(FIXTURES.glob("*/*.txt"))
+PAIR_PREFIX = OPENSIM / "MT_012005D6_031-000"
+SIT_TO_STAND = OPENSIM / "MT_012005D6-000_sit_to_stand-000_00B421ED.txt"
+
+
+def mat_columns(rot: Rotation) -> dict[str, np.ndarray]:
+    """Xsens ``Mat[r][c]`` columns (R_global_sensor) in the column-major order MT Manager writes them."""
+    m = rot.as_matrix()
+    return {f"Mat[{r}][{c}]": m[:, r - 1, c - 1] for c in (1, 2, 3) for r in (1, 2, 3)}
+
+
+def one_line(message: str) -> bool:
+    return "\n" not in message and len(message) > 0
