@@ -134,12 +134,17 @@ def refine_edges(labels: np.ndarray, qd: dict[str, np.ndarray], sigma: dict[str,
     """Move each motion run's edges outwards while the averaged speed keeps falling (within one noise unit of
     its lowest value so far) and is above ``low_k`` noise units.
 
+    The noise unit is the rest noise of the averaged speed itself (:func:`velocity_noise`), not
+    ``sigma / sqrt(window)``: smoothed velocities (the angles stage's Kalman smoother) are correlated over many
+    samples, so averaging hardly reduces their noise, and the white-noise credit let edges creep up to
+    ``max_onset_shift_s`` into the rest (0.24 s on synthetic trials). ``sigma`` is kept for the signature.
+
     A rest keeps at least ``min_rest_s`` (the two motions around it share what it can give).
     """
     win = max(1, int(round(p.onset_window_s / dt_s)))
     kernel = np.ones(win) / win
     speed = {k: np.abs(np.convolve(np.where(np.isfinite(v), v, 0.0), kernel, mode="same")) for k, v in qd.items()}
-    noise = {k: sigma[k] / np.sqrt(win) for k in qd}
+    noise = {k: velocity_noise(sp, p.max_velocity_noise_rad_s) for k, sp in speed.items()}  # of the averaged speed
     max_shift = int(round(p.max_onset_shift_s / dt_s))
 
     def shift(edge: int, step: int) -> int:

@@ -1,0 +1,374 @@
+"""Accuracy of the whole library chain against ground truth (issues 3 and 4), on seeds nobody tuned to.
+
+Per synthetic case (``imupipe.synth`` -> MT Manager exports on disk -> ``read_trial`` -> ``fuse_trial`` ->
+``compute_angles`` -> ``detect_phases`` -> ``choose_generator("auto")`` -> ``fit_vhc``), compared with the
+trial's own ``truth/angles.csv`` and ``truth/truth.json``:
+
+* sagittal segment / joint angle RMS over the common span [deg] (targets 1.0 / 1.5);
+* every true transition matched with a detected one of the same kind: start and end errors [s] (target 0.2);
+* the generator chosen by ``auto`` against the true one;
+* the fitted constraints of each detected transition, evaluated along the TRUE motion (the true value of the
+  chosen generator over the true transition interval), against the true angles: worst RMS over the fitted
+  coordinates per phase [deg] (target 1.0).
+
+Real data (``tests/fixtures/xsens/opensim_fixtures``): orientation agreement with the files' own XKF3hm
+after one constant heading offset, t >= 3 s (targets 0.5 shank / 2.0 thigh deg), and the phases of the tibia
+sit-to-stand recording (orientation only, 40 Hz, 68 dropped packets; 7 rises, see tests/motion).
+
+``--budget`` adds the error budget on the same seeds: the default case with one error source switched off at a
+time (its share is the difference to the default row), the clean floor (no error source at all), and each
+source alone on top of the clean floor.
+
+Run: ``python benchmarks/bench_accuracy.py [--seeds 101-108] [--budget] [--markdown benchmarks/ACCURACY.md]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import tempfile
+import time
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from imupipe.conventions import JOINTS, SEGMENTS
+from imupipe.errors import MotionGeneratorError
+from imupipe.fusion import FusionParams, fuse_trial
+from imupipe.fusion.metrics import agreement
+from imupipe.io.trial import read_trial
+from imupipe.kinematics import AnglesParams, compute_angles, compute_angles_from_orientations
+from imupipe.motion.generator import choose_generator
+from imupipe.motion.phases import detect_phases
+from imupipe.synth import CLEAN, SynthConfig, default_sensors, generate_trial, write_trial
+from imupipe.vhc.fit import fit_vhc
+
+ROOT = Path(__file__).resolve().parents[1]
+FIXTURES = ROOT / "tests" / "fixtures" / "xsens" / "opensim_fixtures"
+PAIR = FIXTURES / "MT_012005D6_031-000"
+PAIR_NAMES = {"00B421AF": "shank", "00B4227B": "thigh"}
+TIBIA = FIXTURES / "MT_012005D6-000_sit_to_stand-000_00B421ED.txt"
+DEFAULT_SEEDS = tuple(range(101, 109))
+TARGETS = {"segment_deg": 1.0, "joint_deg": 1.5, "edge_s": 0.2, "vhc_deg": 1.0, "shank_deg": 0.5,
+           "thigh_deg": 2.0}  # fmt: skip
+
+
+@dataclass(frozen=True)
+class Case:
+    """One synthetic configuration: the synth config (seed replaced per run) and the fusion settings."""
+
+    name: str
+    synth: SynthConfig
+    fusion: FusionParams = field(default_factory=FusionParams)
+
+
+def cases() -> list[Case]:
+    """The benchmark's configurations (issue 3/4 targets apply to every one)."""
+    base = SynthConfig()
+    return [
+        Case("default", base),
+        Case("strong_mag", base.with_(mag_disturbance_au=1.0)),
+        Case("6axis", base, FusionParams(mode="6axis")),
+        Case("shank_only", base.with_(sensors=default_sensors(("shank",)))),
+        Case("shank_thigh", base.with_(sensors=default_sensors(("shank", "thigh")))),
+        Case("generator_knee", base.with_(generator="knee")),
+    ]
+
+
+#: Error sources of the default config, each switched off alone for the budget (field -> value when off).
+ERROR_SOURCES: dict[str, dict[str, Any]] = {
+    "sensor_noise": {"acc_noise_density_mps2_rthz": 0.0, "gyr_noise_density_rad_s_rthz": 0.0,
+                     "mag_noise_density_au_rthz": 0.0},
+    "gyro_bias": {"gyr_bias_std_rad_s": 0.0, "gyr_bias_random_walk_rad_s_rts": 0.0},
+    "acc_bias": {"acc_bias_std_mps2": 0.0},
+    "artefact_rotation": {"artefact_rotation_rad": 0.0},
+    "artefact_translation": {"artefact_translation_m": 0.0},
+    "mag_disturbance": {"mag_disturbance_au": 0.0},
+    "mount_tilt": {"mount_tilt_rad": 0.0},
+    "drops": {"drop_bursts_per_s": 0.0},
+    "jitter": {"duration_jitter": 0.0, "amplitude_jitter_rad": 0.0, "edge_jitter_samples": 0},
+}  # fmt: skip
+
+
+def budget_cases() -> list[Case]:
+    """Default config with one error source off at a time, plus the clean floor (heading drawn per seed)."""
+    base = SynthConfig()
+    clean = CLEAN.with_(heading_rad=None)
+    out = [Case(f"no_{k}", base.with_(**v)) for k, v in ERROR_SOURCES.items()]
+    out.append(Case("clean", clean))
+    for k, v in ERROR_SOURCES.items():  # the reverse: only this source on, from the clean floor
+        if all(getattr(clean, f) == getattr(base, f) for f in v):
+            continue  # already on in the clean preset (the mounting tilt)
+        out.append(Case(f"only_{k}", clean.with_(**{f: getattr(base, f) for f in v})))
+    return out
+
+
+def _rms_deg(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.degrees(np.sqrt(np.nanmean((np.asarray(a) - np.asarray(b)) ** 2))))
+
+
+def _time_offset_ms(t: np.ndarray, q: np.ndarray, truth: np.ndarray, select: np.ndarray) -> float:
+    """The shift tau [ms] (|tau| <= 20, 1 ms steps) minimising the RMS of q(t + tau) - truth(t) on ``select``;
+    negative: the estimate leads the truth."""
+    ok = np.isfinite(q)
+    taus = np.arange(-0.020, 0.0205, 0.001)
+    err = [np.mean((np.interp(t + tau, t[ok], q[ok]) - truth)[select] ** 2) for tau in taus]
+    return float(1000.0 * taus[int(np.argmin(err))])
+
+
+def _match(detected: Sequence[Any], truth: Sequence[dict[str, Any]]) -> list[Any | None]:
+    """For each true transition, the detected transition of the same kind with the largest time overlap."""
+    out: list[Any | None] = []
+    for tr in truth:
+        best, best_overlap = None, 0.0
+        for p in detected:
+            overlap = min(p.end_s, tr["end_s"]) - max(p.start_s, tr["start_s"])
+            if p.kind == tr["kind"] and overlap > best_overlap:
+                best, best_overlap = p, overlap
+        out.append(best)
+    return out
+
+
+def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> dict[str, Any]:
+    """Write ``cfg``'s trial to ``work_dir``, run the library chain on the files and score it against truth."""
+    folder = write_trial(generate_trial(cfg), work_dir)
+    truth = json.loads((folder / "truth" / "truth.json").read_text())
+    true_angles = pd.read_csv(folder / "truth" / "angles.csv")
+    t0 = time.perf_counter()
+    trial = read_trial(folder, sensors={dev: s["segment"] for dev, s in truth["sensors"].items()})
+    fusion = fuse_trial(trial, fusion_params)
+    angles = compute_angles(trial, fusion, AnglesParams())
+    t = angles.time_s
+    if t.size != len(true_angles) or np.max(np.abs(t - true_angles["time_s"].to_numpy())) > 1e-6:
+        raise AssertionError("the trial's time base differs from truth/angles.csv")
+    truth_q = {k: true_angles[k].to_numpy() for k in (*JOINTS, *SEGMENTS)}
+    avail = [k for k in angles.available]
+    out: dict[str, Any] = {
+        "seed": cfg.seed,
+        "segment_rms_deg": {k: _rms_deg(angles.q[k], truth_q[k]) for k in SEGMENTS if k in avail},
+        "joint_rms_deg": {k: _rms_deg(angles.q[k], truth_q[k]) for k in JOINTS if k in avail},
+    }
+    # The same errors restricted to the true transitions: what a constraint fitted there can at best achieve.
+    moving = np.zeros(t.size, dtype=bool)
+    for tr in truth["phases"]:
+        moving |= (t >= tr["start_s"]) & (t <= tr["end_s"])
+    out["transition_rms_deg"] = {k: _rms_deg(angles.q[k][moving], truth_q[k][moving]) for k in avail}
+    out["time_offset_ms"] = {k: _time_offset_ms(t, angles.q[k], truth_q[k], moving) for k in SEGMENTS if k in avail}
+    q = {k: angles.q[k] for k in avail}
+    phases = detect_phases(t, q, {k: angles.qd[k] for k in avail})
+    true_tr = truth["phases"]
+    matched = _match(phases.transitions, true_tr)
+    start_err = [abs(p.start_s - tr["start_s"]) if p else math.inf for p, tr in zip(matched, true_tr, strict=True)]
+    end_err = [abs(p.end_s - tr["end_s"]) if p else math.inf for p, tr in zip(matched, true_tr, strict=True)]
+    out.update(
+        n_true=len(true_tr), n_found=len(phases.transitions), n_missed=sum(p is None for p in matched),
+        start_err_s=start_err, end_err_s=end_err,
+        max_edge_err_s=max(start_err + end_err) if true_tr else 0.0,
+        # signed: detected - true, to tell a systematic lag from scatter
+        start_bias_s=float(np.mean([p.start_s - tr["start_s"] for p, tr in zip(matched, true_tr, strict=True) if p])),
+        end_bias_s=float(np.mean([p.end_s - tr["end_s"] for p, tr in zip(matched, true_tr, strict=True) if p])),
+        true_generator=truth["generator"],
+    )  # fmt: skip
+    try:
+        choice = choose_generator(t, q, angles.q_std, phases.transitions)
+    except MotionGeneratorError as err:  # a refusal is an outcome to report, e.g. a lone non-monotonic shank
+        out.update(generator="refused", refusal=str(err), vhc_rms_deg_per_phase=[], angle_rms_deg_per_phase=[],
+                   vhc_worst_deg=math.nan,
+                   vhc_worst_coordinate="", chain_s=time.perf_counter() - t0)  # fmt: skip
+        return out
+    vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice)
+    out["generator"] = choice.name
+    per_phase: list[dict[str, float]] = []
+    angle_err: list[dict[str, float]] = []
+    for fit, ph in zip(vhc.phases, phases.transitions, strict=True):
+        tr = next((tr for p, tr in zip(matched, true_tr, strict=True) if p is ph), None)
+        if tr is None:
+            continue  # a spurious transition has no true motion to compare with (counted as not matched)
+        sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
+        theta_true = truth_q[choice.name][sel]
+        per_phase.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in fit.functions.items()
+                          if k != choice.name})  # fmt: skip
+        angle_err.append({k: _rms_deg(q[k][sel], truth_q[k][sel]) for k in per_phase[-1]})
+    worst = [max(d.values()) for d in per_phase if d]
+    # Per phase, the worst measured-angle error over the same coordinates and interval: the VHC's input error.
+    out["angle_rms_deg_per_phase"] = [max(d.values()) for d in angle_err if d]
+    out["vhc_rms_deg_per_phase"] = worst
+    out["vhc_worst_deg"] = max(worst) if worst else math.nan
+    out["vhc_worst_coordinate"] = (
+        max(((k, v) for d in per_phase for k, v in d.items()), key=lambda kv: kv[1])[0] if worst else ""
+    )
+    out["chain_s"] = time.perf_counter() - t0
+    return out
+
+
+def run_case(case: Case, seeds: Sequence[int]) -> list[dict[str, Any]]:
+    """``run_chain`` on every seed, each trial in its own temporary folder."""
+    rows = []
+    for seed in seeds:
+        with tempfile.TemporaryDirectory() as d:
+            rows.append(run_chain(case.synth.with_(seed=seed), case.fusion, Path(d)))
+    return rows
+
+
+def real_pair_agreement(params: FusionParams | None = None) -> dict[str, float]:
+    """RMS [deg] to each file's XKF3hm after one heading offset, t >= 3 s, for the real shank/thigh pair."""
+    trial = read_trial(PAIR)
+    result = fuse_trial(trial, params or FusionParams())
+    late = trial.time_s >= 3.0
+    out = {}
+    for dev, name in PAIR_NAMES.items():
+        ref = trial.sensors[dev].global_from_sensor_quat_wxyz
+        assert ref is not None
+        out[name] = float(np.degrees(agreement(result.sensors[dev].world_from_sensor_quat_wxyz, ref, late).rms_rad))
+    return out
+
+
+def real_tibia_phases() -> dict[str, Any]:
+    """Phases of the real tibia sit-to-stand file (on-board orientation -> angles -> detect_phases)."""
+    trial = read_trial(TIBIA)
+    (dev,) = trial.sensors
+    quat = trial.sensors[dev].global_from_sensor_quat_wxyz
+    assert quat is not None
+    angles = compute_angles_from_orientations(trial.time_s, {"shank": quat}, None, AnglesParams())
+    phases = detect_phases(angles.time_s, {"shank": angles.q["shank"]}, {"shank": angles.qd["shank"]})
+    rises = phases.of_kind("sit_to_stand")
+    return {"n_samples": trial.n_samples, "dropped": int((~trial.sensors[dev].valid).sum()),
+            "rises": len(rises), "sits": len(phases.of_kind("stand_to_sit")),
+            "rise_s": [(round(p.start_s, 2), round(p.end_s, 2)) for p in rises]}  # fmt: skip
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """Worst (max) over seeds of every headline figure, plus pass flags against the targets."""
+    seg = [max(r["segment_rms_deg"].values()) for r in rows if r["segment_rms_deg"]]
+    jnt = [max(r["joint_rms_deg"].values()) for r in rows if r["joint_rms_deg"]]
+    vhc = [r["vhc_worst_deg"] for r in rows if not math.isnan(r["vhc_worst_deg"])]
+    s = {
+        "seeds": [r["seed"] for r in rows],
+        "segment_max_deg": max(seg) if seg else math.nan,
+        "segment_mean_deg": float(np.mean([v for r in rows for v in r["segment_rms_deg"].values()])),
+        "joint_max_deg": max(jnt) if jnt else math.nan,
+        "transition_max_deg": max(max(r["transition_rms_deg"].values()) for r in rows),
+        "time_offset_ms": float(np.median([v for r in rows for v in r["time_offset_ms"].values()])),
+        "edge_max_s": max(r["max_edge_err_s"] for r in rows),
+        "edge_p90_s": float(np.percentile([e for r in rows for e in r["start_err_s"] + r["end_err_s"]], 90)),
+        "start_bias_s": float(np.mean([r["start_bias_s"] for r in rows])),
+        "end_bias_s": float(np.mean([r["end_bias_s"] for r in rows])),
+        "missed": sum(r["n_missed"] for r in rows),
+        "spurious": sum(r["n_found"] - (r["n_true"] - r["n_missed"]) for r in rows),
+        "generator_ok": sum(r["generator"] == r["true_generator"] for r in rows),
+        "generators": sorted({r["generator"] for r in rows}),
+        "vhc_max_deg": max(vhc) if vhc else math.nan,
+        "vhc_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows for v in r["vhc_rms_deg_per_phase"]),
+        "vhc_phases": sum(len(r["vhc_rms_deg_per_phase"]) for r in rows),
+        "n": len(rows),
+    }
+    return s
+
+
+def _fmt(x: float, digits: int = 2) -> str:
+    return "n/a" if isinstance(x, float) and math.isnan(x) else f"{x:.{digits}f}"
+
+
+def table(summaries: dict[str, dict[str, Any]]) -> list[str]:
+    """Markdown rows, one per case: worst over seeds of each figure."""
+    lines = [
+        "| case | seeds | segment RMS max (mean) deg | joint RMS max deg | edge err max (p90) s | start/end bias s "
+        "| missed/spurious | generator ok | angles in transitions max deg | angle time offset ms "
+        "| VHC worst deg (phases > 1 deg) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
+    for name, s in summaries.items():
+        seeds = s["seeds"]
+        span = f"{seeds[0]}-{seeds[-1]}" if len(seeds) > 1 else str(seeds[0])
+        lines.append(
+            f"| {name} | {span} | {_fmt(s['segment_max_deg'])} ({_fmt(s['segment_mean_deg'])}) "
+            f"| {_fmt(s['joint_max_deg'])} | {_fmt(s['edge_max_s'])} ({_fmt(s['edge_p90_s'])}) "
+            f"| {s['start_bias_s']:+.2f} / {s['end_bias_s']:+.2f} | {s['missed']}/{s['spurious']} "
+            f"| {s['generator_ok']}/{s['n']} ({', '.join(s['generators'])}) | {_fmt(s['transition_max_deg'])} "
+            f"| {s['time_offset_ms']:+.0f} "
+            f"| {_fmt(s['vhc_max_deg'])} ({s['vhc_phase_over_target']}/{s['vhc_phases']}) |"
+        )
+    return lines
+
+
+def _seeds(text: str) -> tuple[int, ...]:
+    out: list[int] = []
+    for part in text.split(","):
+        a, _, b = part.partition("-")
+        out.extend(range(int(a), int(b or a) + 1))
+    return tuple(out)
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    """Run the benchmark, print per-case rows and the summary table; optionally write the Markdown file."""
+    ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
+    ap.add_argument("--seeds", type=_seeds, default=DEFAULT_SEEDS, help="e.g. 101-108 or 101,105")
+    ap.add_argument("--budget", action="store_true", help="also run the one-source-off error budget")
+    ap.add_argument("--markdown", type=Path, default=None, help="write the tables to this Markdown file")
+    ap.add_argument("--json", type=Path, default=None, help="write every per-seed row to this JSON file")
+    args = ap.parse_args(argv)
+    t_start = time.perf_counter()
+    log: Callable[[str], None] = print
+    rows: dict[str, list[dict[str, Any]]] = {}
+    selected = cases() + (budget_cases() if args.budget else [])
+    for case in selected:
+        rows[case.name] = run_case(case, args.seeds)
+        for r in rows[case.name]:
+            log(f"{case.name:22s} seed {r['seed']:4d}  seg {max(r['segment_rms_deg'].values()):.2f}  "
+                f"joint {max(r['joint_rms_deg'].values(), default=math.nan):.2f}  "
+                f"edges max {r['max_edge_err_s']:.2f} s  found {r['n_found']}/{r['n_true']}  "
+                f"gen {r['generator']}/{r['true_generator']}  vhc {_fmt(r['vhc_worst_deg'])} "
+                f"({r['vhc_worst_coordinate']})")  # fmt: skip
+    summaries = {name: summarise(r) for name, r in rows.items()}
+    pair = real_pair_agreement()
+    tibia = real_tibia_phases()
+    main_rows = table({k: v for k, v in summaries.items() if k in {c.name for c in cases()}})
+    lines = [
+        "# Accuracy of the library chain against truth (issues 3 and 4)",
+        "",
+        "Generated by `benchmarks/bench_accuracy.py`; regenerate with",
+        "`.venv/bin/python benchmarks/bench_accuracy.py --budget --markdown benchmarks/ACCURACY.md`.",
+        f"Chain: synth -> MT exports -> read_trial -> fuse_trial -> compute_angles -> detect_phases -> "
+        f"choose_generator(auto) -> fit_vhc. Seeds {args.seeds[0]}-{args.seeds[-1]} (never used in tests). "
+        "Figures are the worst over seeds unless marked.",
+        f"Targets: segment <= {TARGETS['segment_deg']} deg, joint <= {TARGETS['joint_deg']} deg RMS; transition "
+        f"edges within {TARGETS['edge_s']} s; VHC along the true motion <= {TARGETS['vhc_deg']} deg RMS per phase.",
+        "",
+        *main_rows,
+        "",
+        "Real data (fixtures): orientation agreement with XKF3hm after one heading offset, t >= 3 s: "
+        f"shank {pair['shank']:.3f} deg (target {TARGETS['shank_deg']}), thigh {pair['thigh']:.3f} deg "
+        f"(target {TARGETS['thigh_deg']}). Tibia sit-to-stand ({tibia['n_samples']} samples, "
+        f"{tibia['dropped']} dropped): {tibia['rises']} rises, {tibia['sits']} sits found (7 in the recording).",
+    ]
+    gross = {k: sum(max(r["segment_rms_deg"].values()) > 5.0 for r in rows[k]) for k in summaries}
+    lines += ["", "Notes:",
+              "- `shank_only`: `auto` refusing is the expected outcome: the true generator (thigh) is not measured "
+              "and the true shank reverses by 3-5 deg in every transition (motion, not noise).",
+              "- `angles in transitions`: the angle error over the true transitions only, the input of the "
+              "constraint fit; the VHC error along the true motion tracks it phase by phase.",
+              "- `angle time offset`: median over segments and seeds of the time shift that best aligns the "
+              "angles with the truth in the transitions (negative: the estimate leads).",
+              *(f"- `{k}`: {n} of {len(rows[k])} seeds with a gross (> 5 deg) segment error." for k, n in gross.items()
+                if n)]  # fmt: skip
+    if args.budget:
+        lines += ["", "## Error budget: one error source off (no_*), none (clean), one alone (only_*)", "",
+                  *table({"default": summaries["default"],
+                          **{c.name: summaries[c.name] for c in budget_cases()}})]  # fmt: skip
+    lines += ["", f"Total run time {time.perf_counter() - t_start:.0f} s."]
+    print("\n".join(lines))
+    if args.markdown is not None:
+        args.markdown.write_text("\n".join(lines) + "\n")
+    if args.json is not None:
+        args.json.write_text(json.dumps(rows, indent=1, default=float))
+    return {"summaries": summaries, "rows": rows, "real_pair_deg": pair, "tibia": tibia}
+
+
+if __name__ == "__main__":
+    sys.exit(0 if main() else 1)
