@@ -4,13 +4,15 @@ A 10-minute, 4-sensor, 100 Hz trial (Acc, Gyr, Mag, Quat; 60,000 rows per sensor
 with :func:`imupipe.io.xsens_text.write_mt_export` into a temporary folder. ``read_trial`` (header parse, field
 checks, typed parse, counter unwrap, synchronisation, frame detection) is timed against ``pandas.read_csv`` of the
 same files with only the header lines skipped. Prints both times and ``ratio = pandas_time / ours`` (best of
-``REPEATS`` interleaved runs, wall clock; target >= 0.8), and the same ratio in CPU time.
+``REPEATS`` interleaved runs, wall clock; target >= 0.8), the same ratio in CPU time, and the medians over the
+rounds of the per-round ratios (wall and CPU), the figures least moved by the load of a shared machine.
 
 Run: ``python benchmarks/bench_ingest.py``.
 """
 
 from __future__ import annotations
 
+import statistics
 import tempfile
 import time
 from pathlib import Path
@@ -76,17 +78,22 @@ def main() -> dict[str, float]:
             ours_times.append(_timed(ours))
         pandas_s, ours_s = min(t[0] for t in pandas_times), min(t[0] for t in ours_times)
         pandas_cpu_s, ours_cpu_s = min(t[1] for t in pandas_times), min(t[1] for t in ours_times)
+        median_ratio = statistics.median(p[0] / o[0] for p, o in zip(pandas_times, ours_times, strict=True))
+        median_cpu_ratio = statistics.median(p[1] / o[1] for p, o in zip(pandas_times, ours_times, strict=True))
     ratio = pandas_s / ours_s
     print(
         f"bench_ingest: {len(paths)} sensors x {DURATION_S / 60:.0f} min @ {RATE_HZ:g} Hz ({n_rows} rows): "
         f"pandas.read_csv {pandas_s * 1e3:.1f} ms, read_trial {ours_s * 1e3:.1f} ms, "
-        f"ratio pandas/ours = {ratio:.2f} (target >= 0.8); CPU-time ratio {pandas_cpu_s / ours_cpu_s:.2f}"
+        f"ratio pandas/ours = {ratio:.2f} (target >= 0.8); CPU-time ratio {pandas_cpu_s / ours_cpu_s:.2f}; "
+        f"median of {REPEATS} rounds: wall {median_ratio:.2f}, CPU {median_cpu_ratio:.2f}"
     )
     return {
         "pandas_s": pandas_s,
         "ours_s": ours_s,
         "ratio": ratio,
         "cpu_ratio": pandas_cpu_s / ours_cpu_s,
+        "median_ratio": median_ratio,
+        "median_cpu_ratio": median_cpu_ratio,
         "rows": float(n_rows),
     }
 

@@ -20,15 +20,16 @@ import pandas as pd
 
 from imupipe.errors import XsensFormatError
 from imupipe.io.atomic import atomic_path
+from imupipe.io.frames import detect_global_frame, global_frame_of
 from imupipe.io.mappings import read_opensense_settings
-from imupipe.io.streams import SensorGapReport, SyncedSensor, SyncedTrial
+from imupipe.io.streams import SyncedTrial
+from imupipe.io.sync import SIGNALS, align_counters, gap_report, synced_sensor
 from imupipe.io.xsens_text import SensorRecord, read_columns, read_export
-from imupipe.rotations import rotation_from_wxyz, wxyz_from_rotation
+
+__all__ = ["detect_global_frame", "find_exports", "read_trial", "summarise", "write_streams"]
 
 _EXPORT_NAME = re.compile(r"^(?P<prefix>.*)_(?P<id>[0-9A-Fa-f]{8})\.txt$")
-_SIGNALS = ("acc_in_sensor_mps2", "gyr_in_sensor_rad_s", "mag_in_sensor_au", "global_from_sensor_quat_wxyz")
 _STF_TICKS_PER_S = 10_000.0
-_FRAME_CHECK_SAMPLES = 2000
 
 Source = str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
 
@@ -108,160 +109,6 @@ def _rate(records: Sequence[SensorRecord], rate_hz: float | None) -> tuple[float
     )
 
 
-def _align(records: Sequence[SensorRecord]) -> list[np.ndarray]:
-    """Unwrapped counters of all sensors on one axis: each file's start is put within half a wrap of the first's."""
-    ref = int(records[0].counter[0])
-    out = []
-    for r in records:
-        shift = round((ref - int(r.counter[0])) / 65536.0) * 65536
-        out.append(r.counter + shift)
-    return out
-
-
-def _gap_report(rec: SensorRecord, counter: np.ndarray) -> SensorGapReport:
-    step = np.diff(counter)
-    at = np.flatnonzero(step > 1)
-    gaps = tuple(zip(counter[at].tolist(), counter[at + 1].tolist(), (step[at] - 1).tolist(), strict=True))
-    return SensorGapReport(
-        device_id=rec.device_id,
-        path=rec.path,
-        rows=rec.n_rows,
-        first_counter=int(counter[0]),
-        last_counter=int(counter[-1]),
-        dropped_packets=int(np.sum(step[at] - 1)),
-        gaps=gaps,
-    )
-
-
-def _interpolate(values: np.ndarray, present: np.ndarray, fill: np.ndarray, quat: bool) -> np.ndarray:
-    """Fill rows ``fill`` of ``values`` (M, k) from the nearest present rows on each side (linear / slerp)."""
-    out = values.copy()
-    idx = np.flatnonzero(present)
-    target = np.flatnonzero(fill)
-    hi = np.searchsorted(idx, target)
-    left, right = idx[hi - 1], idx[hi]
-    frac = ((target - left) / (right - left))[:, None]
-    if not quat:
-        out[target] = (1.0 - frac) * values[left] + frac * values[right]
-        return out
-    ok = np.all(np.isfinite(values[left]), axis=1) & np.all(np.isfinite(values[right]), axis=1)
-    r0, r1 = rotation_from_wxyz(values[left[ok]]), rotation_from_wxyz(values[right[ok]])
-    delta = (r0.inv() * r1).as_rotvec()
-    out[target[ok]] = wxyz_from_rotation(r0 * type(r0).from_rotvec(delta * frac[ok]))
-    out[target[~ok]] = np.nan
-    return out
-
-
-def _place(values: np.ndarray, target: np.ndarray, n: int) -> np.ndarray:
-    """(n, k) NaN array with ``values[i]`` at row ``target[i]`` (``target`` increasing): slice copies per run of
-    consecutive rows when the runs are few (much faster than fancy indexing), fancy indexing otherwise."""
-    out = np.full((n, values.shape[1]), np.nan)
-    if target.size == 0:
-        return out
-    breaks = np.flatnonzero(np.diff(target) != 1) + 1
-    if breaks.size > target.size // 16:
-        out[target] = values
-        return out
-    starts = np.concatenate([[0], breaks]).tolist()
-    ends = np.concatenate([breaks, [target.size]]).tolist()
-    for a, b, t in zip(starts, ends, target[starts].tolist(), strict=True):
-        out[t : t + b - a] = values[a:b]
-    return out
-
-
-def _synced_sensor(
-    rec: SensorRecord, counter: np.ndarray, lo: int, hi: int, max_interp_gap: int
-) -> SyncedSensor:
-    n = hi - lo + 1
-    i0, i1 = int(np.searchsorted(counter, lo)), int(np.searchsorted(counter, hi, side="right"))
-    contiguous = i1 - i0 == n  # every counter of the common span present: use the rows themselves
-    first = int(counter[0])
-    full_n = int(counter[-1]) - first + 1
-    fill = np.zeros(full_n, dtype=bool)
-    if max_interp_gap > 0:
-        step = np.diff(counter)
-        for i in np.flatnonzero((step > 1) & (step - 1 <= max_interp_gap)):
-            fill[counter[i] - first + 1 : counter[i + 1] - first] = True
-    present = np.zeros(full_n, dtype=bool)
-    present[counter - first] = True
-    crop = slice(lo - first, hi - first + 1)
-    signals: dict[str, np.ndarray | None] = {}
-    for name in _SIGNALS:
-        values = getattr(rec, name)
-        if values is None:
-            signals[name] = None
-        elif contiguous:
-            signals[name] = values[i0:i1]
-        elif fill.any():
-            full = np.full((full_n, values.shape[1]), np.nan)
-            full[counter - first] = values
-            signals[name] = _interpolate(full, present, fill, quat=name.endswith("quat_wxyz"))[crop]
-        else:
-            signals[name] = _place(values[i0:i1], counter[i0:i1] - lo, n)
-    return SyncedSensor(
-        device_id=rec.device_id,
-        valid=present[crop].copy(),
-        interpolated=fill[crop].copy(),
-        acc_in_sensor_mps2=signals["acc_in_sensor_mps2"],
-        gyr_in_sensor_rad_s=signals["gyr_in_sensor_rad_s"],
-        mag_in_sensor_au=signals["mag_in_sensor_au"],
-        global_from_sensor_quat_wxyz=signals["global_from_sensor_quat_wxyz"],
-    )
-
-
-def detect_global_frame(sensor: SyncedSensor) -> str:
-    """``"NWU"``, ``"ENU"`` or ``"unknown"`` from one sensor's on-board orientation and magnetometer.
-
-    The measured field rotated into the global frame, ``mag_in_global = global_from_sensor @ mag_in_sensor``,
-    has its horizontal part along north: +x in NWU, +y in ENU. The frame is told when the mean horizontal
-    direction is within 30 degrees of one of them, and gravity (the rotated specific force) points along +z.
-    """
-    q, mag, acc = sensor.global_from_sensor_quat_wxyz, sensor.mag_in_sensor_au, sensor.acc_in_sensor_mps2
-    if q is None or mag is None:
-        return "unknown"
-    every = max(1, q.shape[0] // _FRAME_CHECK_SAMPLES)  # the mean direction needs no more samples
-    q, mag = q[::every], mag[::every]
-    acc = acc[::every] if acc is not None else None
-    ok = np.all(np.isfinite(q), axis=1) & np.all(np.isfinite(mag), axis=1)
-    if acc is not None:
-        ok &= np.all(np.isfinite(acc), axis=1)
-    if ok.sum() < 1:
-        return "unknown"
-    rot = rotation_from_wxyz(q[ok])
-    if acc is not None and np.mean(rot.apply(acc[ok])[:, 2]) < 0.5 * 9.81:
-        return "unknown"  # gravity not along +z: orientation not sensor -> global z-up
-    horizontal = np.mean(rot.apply(mag[ok]), axis=0)[:2]
-    if np.linalg.norm(horizontal) < 1e-3:
-        return "unknown"
-    heading_deg = float(np.degrees(np.arctan2(horizontal[1], horizontal[0])))
-    if abs(heading_deg) < 30.0:
-        return "NWU"
-    if abs(heading_deg - 90.0) < 30.0:
-        return "ENU"
-    return "unknown"
-
-
-def _frames(
-    records: Sequence[SensorRecord], sensors: Mapping[str, SyncedSensor]
-) -> tuple[str, str | None, list[str]]:
-    warnings: list[str] = []
-    stated = sorted({r.header_global_frame for r in records if r.header_global_frame is not None})
-    if len(stated) > 1:
-        warnings.append(f"the headers state different coordinate systems: {', '.join(stated)}")
-    header_frame = stated[0] if len(stated) == 1 else None
-    detected = {dev: detect_global_frame(s) for dev, s in sensors.items()}
-    told = sorted({f for f in detected.values() if f != "unknown"})
-    if len(told) > 1:
-        warnings.append(f"sensors disagree on the global frame: {detected}")
-        return "unknown", header_frame, warnings
-    frame = told[0] if told else "unknown"
-    if frame != "unknown" and header_frame is not None and header_frame != frame:
-        warnings.append(
-            f"header says coordinate system {header_frame} but the data show north along "
-            f"{'+x' if frame == 'NWU' else '+y'} ({frame}); using {frame}"
-        )
-    return frame, header_frame, warnings
-
 
 def read_trial(
     source: Source,
@@ -299,7 +146,9 @@ def read_trial(
     files = find_exports(source, prefix=prefix)
     records: dict[str, SensorRecord] = {}
     for f in files:
-        rec = read_export(f)  # sequential: measured faster than threads on a busy machine, and batch-friendly
+        # Sequential: a thread pool (Arrow releases the GIL) measured slower on a loaded 2-CPU machine, and it
+        # would compete with the workers of ``imupipe batch``.
+        rec = read_export(f)
         if rec.device_id in records:
             raise XsensFormatError(
                 f"{f}: device {rec.device_id} already read from {records[rec.device_id].path}"
@@ -315,7 +164,7 @@ def read_trial(
         records = {dev: rec for dev, rec in records.items() if dev in segment_of}
     ordered = [records[dev] for dev in sorted(records)]
     rate, rate_source, warnings = _rate(ordered, rate_hz)
-    counters = _align(ordered)
+    counters = align_counters(ordered)
     lo = max(int(c[0]) for c in counters)
     hi = min(int(c[-1]) for c in counters)
     if lo > hi:
@@ -323,10 +172,10 @@ def read_trial(
             f"{ordered[0].path}: the sensors' counter ranges do not overlap (latest start {lo}, earliest end {hi})"
         )
     synced = {
-        r.device_id: _synced_sensor(r, c, lo, hi, max_interp_gap)
+        r.device_id: synced_sensor(r, c, lo, hi, max_interp_gap)
         for r, c in zip(ordered, counters, strict=True)
     }
-    frame, header_frame, frame_warnings = _frames(ordered, synced)
+    frame, header_frame, frame_warnings = global_frame_of(ordered, synced)
     common = np.arange(lo, hi + 1, dtype=np.int64)
     return SyncedTrial(
         rate_hz=rate,
@@ -337,7 +186,7 @@ def read_trial(
         segment_of_sensor={dev: segment_of[dev] for dev in synced if dev in segment_of},
         global_frame=frame,
         header_global_frame=header_frame,
-        reports=tuple(_gap_report(r, c) for r, c in zip(ordered, counters, strict=True)),
+        reports=tuple(gap_report(r, c) for r, c in zip(ordered, counters, strict=True)),
         warnings=tuple([w for r in ordered for w in r.warnings] + warnings + frame_warnings),
         source_files=tuple(r.path for r in ordered),
     )
@@ -361,7 +210,7 @@ def summarise(trial: SyncedTrial) -> dict[str, object]:
                 "dropped_packets": report.dropped_packets,
                 "gaps": [list(g) for g in report.gaps],
                 "columns": list(read_columns(report.path)),
-                "streams": [name for name in _SIGNALS if getattr(s, name) is not None],
+                "streams": [name for name in SIGNALS if getattr(s, name) is not None],
                 "valid_in_common_span": int(s.valid.sum()),
                 "interpolated": int(s.interpolated.sum()) if s.interpolated is not None else 0,
             }

@@ -142,7 +142,7 @@ def _mutate(data: bytes, ops: list[tuple[int, int, int]]) -> bytes:
 )
 def test_mutations_either_read_or_raise_imupipe_error(tmp_path, monkeypatch, parser, seed, ops):
     if parser == "pandas":
-        import imupipe.io.xsens_text as xt
+        import imupipe.io.xsens_block as xt
 
         monkeypatch.setattr(xt, "pa", None)
     path = tmp_path / SEEDS[seed].name

@@ -200,7 +200,7 @@ def test_written_files_look_like_real_ones(tmp_path):
 
 def test_fallback_parser_gives_the_same_records(monkeypatch):
     """Without pyarrow (or when Arrow refuses a block) the pandas path reads every real file identically."""
-    import imupipe.io.xsens_text as xt
+    import imupipe.io.xsens_block as xt
 
     fast = {p: read_export(p) for p in ALL_REAL_EXPORTS}
     monkeypatch.setattr(xt, "pa", None)

@@ -1,0 +1,181 @@
+"""The data block of an MT Manager export (the lines after the column names): a fast parser and a precise one.
+
+Fast path: Arrow's strict CSV reader (it comes with rerun-sdk) with a fixed float dtype; it accepts a block only when
+every line has exactly the header's field count and every value is a number, ``NaN`` or empty. Whatever it refuses
+(or everything, without pyarrow) goes to the fallback: a vectorised field count on the raw bytes, then
+``pandas.read_csv``, then, when pandas rejects a value, a line-by-line scan that names the line and column.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from imupipe.errors import XsensFormatError
+from imupipe.io.xsens_columns import COLUMN_GROUPS
+from imupipe.io.xsens_header import DELIMITER_NAMES, ExportHeader, FileBytes
+
+try:
+    import pyarrow as pa
+    import pyarrow.csv as pa_csv
+except ImportError:  # pragma: no cover - exercised only without pyarrow
+    pa = None
+
+NA_VALUES = ["", "NaN", "nan", "-NaN", "-nan"]
+#: Arrow's parse block [bytes]: one block (one chunk per column) for files up to this size. Threading off: measured
+#: faster on a loaded 2-CPU machine, and it leaves the cores to ``imupipe batch`` workers.
+_ARROW_BLOCK_BYTES = 1 << 26
+_ARROW_THREADS = False
+
+
+def _line_bounds(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Start and end (index of the ``\\n``) of every line of ``arr`` (bytes as uint8, ending with ``\\n``)."""
+    ends = np.flatnonzero(arr == 10)
+    starts = np.empty_like(ends)
+    starts[:1] = 0
+    starts[1:] = ends[:-1] + 1
+    return starts, ends
+
+
+class LineNumbers:
+    """1-based file line numbers of the data rows (blank lines skipped), computed only when an error needs one."""
+
+    def __init__(self, raw: FileBytes, h: ExportHeader, known: np.ndarray | None = None) -> None:
+        self._raw, self._h, self._known = raw, h, known
+
+    def __getitem__(self, row: int) -> int:
+        if self._known is None:
+            data = self._raw[self._h.data_start :]
+            arr = np.frombuffer(data if data.endswith(b"\n") else data + b"\n", dtype=np.uint8)
+            starts, ends = _line_bounds(arr)
+            nonblank = (ends - starts > 1) | ((ends > starts) & (arr[np.maximum(ends - 1, 0)] != 13))
+            self._known = self._h.names_line + 1 + np.flatnonzero(nonblank)
+        return int(self._known[row])
+
+
+def _only_crlf(raw: FileBytes) -> bool:
+    """Every CR is part of a CRLF (a mapped file is not counted: it is read again as bytes)."""
+    return isinstance(raw, bytes) and raw.count(b"\r") == raw.count(b"\r\n")
+
+
+def read_with_arrow(
+    raw: FileBytes, h: ExportHeader
+) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]] | None:
+    """Strict parse of the data block: (column name -> (N,) values, group -> (N, k) block), the columns of a group
+    being views of its block and nothing referring to ``raw``; None when Arrow is unavailable or refuses the
+    block."""
+    if pa is None or (raw.find(b"\r", h.data_start) >= 0 and not _only_crlf(raw)):
+        return None  # no Arrow, or a lone CR (Arrow would take it for a line break)
+    try:
+        table = pa_csv.read_csv(
+            pa.py_buffer(memoryview(raw)[h.data_start :]),
+            read_options=pa_csv.ReadOptions(
+                column_names=list(h.names), block_size=_ARROW_BLOCK_BYTES, use_threads=_ARROW_THREADS
+            ),
+            parse_options=pa_csv.ParseOptions(delimiter=h.delimiter, quote_char=False, ignore_empty_lines=True),
+            convert_options=pa_csv.ConvertOptions(
+                column_types={n: pa.float64() for n in h.names},
+                null_values=[""],  # Arrow reads NaN, nan, -nan itself
+                strings_can_be_null=False,
+            ),
+        )
+    except (pa.ArrowException, ValueError):
+        return None  # the precise path names the line and column
+    blocks: dict[str, np.ndarray] = {}
+    columns: dict[str, np.ndarray] = {}
+    for group, members in COLUMN_GROUPS.items():
+        if members[0] not in h.names:
+            continue
+        block = np.empty((table.num_rows, len(members)))  # filled chunk by chunk: one copy, no stacking
+        for j, member in enumerate(members):
+            row = 0
+            for chunk in table.column(member).chunks:
+                block[row : row + len(chunk), j] = chunk.to_numpy(zero_copy_only=False)
+                row += len(chunk)
+            columns[member] = block[:, j]
+        blocks[group] = block
+    for name in h.names:
+        if name not in columns:
+            columns[name] = np.asarray(table.column(name).to_numpy(), dtype=np.float64)
+    return {n: columns[n] for n in h.names}, blocks
+
+
+def check_fields(p: Path, data: bytes, h: ExportHeader, final_newline: bool) -> tuple[np.ndarray, bool]:
+    """Vectorised field count per line: returns the 1-based line numbers of the data rows, and whether any line
+    carries a trailing delimiter (one extra empty field)."""
+    arr = np.frombuffer(data, dtype=np.uint8)
+    starts, ends = _line_bounds(arr)
+    has_cr = np.zeros(ends.shape, dtype=bool)
+    nonempty = ends > starts
+    has_cr[nonempty] = arr[ends[nonempty] - 1] == 13
+    ends = ends - has_cr
+    blank = ends <= starts
+    delimiters = np.flatnonzero(arr == ord(h.delimiter))
+    fields = np.searchsorted(delimiters, ends) - np.searchsorted(delimiters, starts) + 1
+    n = len(h.names)
+    last_is_delim = np.zeros(ends.shape, dtype=bool)
+    last_is_delim[~blank] = arr[ends[~blank] - 1] == ord(h.delimiter)
+    trailing = (fields == n + 1) & last_is_delim
+    bad = np.flatnonzero(~blank & (fields != n) & ~trailing)
+    line_numbers = h.names_line + 1 + np.arange(ends.size)
+    if bad.size:
+        i = int(bad[0])
+        k = int(fields[i])
+        if i == int(np.flatnonzero(~blank)[-1]) and not final_newline and k < n:
+            raise XsensFormatError(
+                f"{p}: line {line_numbers[i]}: truncated last line ({k} of {n} fields, no final newline)"
+            )
+        sep = DELIMITER_NAMES[h.delimiter]
+        raise XsensFormatError(f"{p}: line {line_numbers[i]}: {k} {sep}-separated fields, expected {n}")
+    return line_numbers[~blank], bool(trailing.any())
+
+
+def _locate_bad_value(p: Path, data: bytes, h: ExportHeader, line_numbers: np.ndarray) -> XsensFormatError | None:
+    """Slow path after pandas refused the block: the first field that is not a number."""
+    rows = [r for r in data.split(b"\n") if r.rstrip(b"\r")]
+    for row, line_no in zip(rows, line_numbers, strict=False):
+        for name, value in zip(h.names, row.rstrip(b"\r").decode("utf-8").split(h.delimiter), strict=False):
+            if value.strip() in NA_VALUES:
+                continue
+            try:
+                float(value)
+            except ValueError:
+                return XsensFormatError(f"{p}: line {line_no}, column {name}: {value[:20]!r} is not a number")
+    return None
+
+
+def read_with_pandas(p: Path, raw: bytes, h: ExportHeader) -> tuple[dict[str, np.ndarray], LineNumbers]:
+    """Precise parse of the data block: column name -> (N,) values, and the line numbers of the rows.
+
+    Raises:
+        XsensFormatError: A line with the wrong field count (or truncated last line), a value that is not a
+            number (line and column), stray characters.
+    """
+    final_newline = raw.endswith(b"\n")
+    data = raw[h.data_start :] + (b"" if final_newline else b"\n")
+    lines, trailing = check_fields(p, data, h, final_newline)
+    names = list(h.names) + (["__trailing__"] if trailing else [])
+    try:
+        frame = pd.read_csv(
+            io.BytesIO(data),
+            sep=h.delimiter,
+            header=None,
+            names=names,
+            usecols=list(h.names),
+            dtype=np.float64,
+            quoting=csv.QUOTE_NONE,
+            keep_default_na=False,
+            na_values=NA_VALUES,
+            skip_blank_lines=True,
+            engine="c",
+        )
+    except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError) as err:
+        located = _locate_bad_value(p, data, h, lines)
+        raise (located or XsensFormatError(f"{p}: cannot parse the data rows ({err})")) from err
+    if len(frame) != lines.size:
+        raise XsensFormatError(f"{p}: {len(frame)} data rows parsed, {lines.size} lines found (stray characters)")
+    return {name: frame[name].to_numpy() for name in h.names}, LineNumbers(raw, h, lines)

@@ -1,0 +1,90 @@
+"""Column groups of an MT Manager export and the on-board orientation they carry.
+
+A group (``Acc_X..Z``, ``Quat_q0..q3``, column-major ``Mat[r][c]``, ``Roll Pitch Yaw`` [deg]...) must be complete
+when any member is present. Orientations are turned into sensor -> global quaternions, scalar first; rows of a
+``Mat`` or ``Euler`` group that are not a rotation are reported by index so the reader can name the line.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from imupipe.rotations import matrix_from_xsens_euler_deg, matrix_from_xsens_mat_columns, wxyz_from_rotation
+
+COUNTER_NAMES = ("PacketCounter", "Counter")
+#: Column groups that must be complete when any member is present.
+COLUMN_GROUPS: dict[str, tuple[str, ...]] = {
+    "Acc": ("Acc_X", "Acc_Y", "Acc_Z"),
+    "Gyr": ("Gyr_X", "Gyr_Y", "Gyr_Z"),
+    "Mag": ("Mag_X", "Mag_Y", "Mag_Z"),
+    "FreeAcc": ("FreeAcc_X", "FreeAcc_Y", "FreeAcc_Z"),
+    "VelInc": ("VelInc_X", "VelInc_Y", "VelInc_Z"),
+    "OriInc": ("OriInc_q0", "OriInc_q1", "OriInc_q2", "OriInc_q3"),
+    "Quat": ("Quat_q0", "Quat_q1", "Quat_q2", "Quat_q3"),
+    "Quat_wxyz": ("Quat_w", "Quat_x", "Quat_y", "Quat_z"),
+    #: Column-major, as MT Manager writes it: Mat[1][1] Mat[2][1] Mat[3][1] Mat[1][2] ...
+    "Mat": tuple(f"Mat[{r}][{c}]" for c in (1, 2, 3) for r in (1, 2, 3)),
+    "Euler": ("Roll", "Pitch", "Yaw"),
+}
+#: Orientation sources in order of preference.
+ORIENTATION_SOURCES = ("Quat", "Mat", "Euler")
+
+
+def incomplete_group(names: tuple[str, ...] | list[str]) -> tuple[str, list[str], list[str]] | None:
+    """The first group with some members but not all, as (group, missing, present), or None."""
+    for group, members in COLUMN_GROUPS.items():
+        have = [m for m in members if m in names]
+        if have and len(have) != len(members):
+            return group, [m for m in members if m not in names], have
+    return None
+
+
+def group_blocks(columns: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Column group -> (N, k) array of its members in ``COLUMN_GROUPS`` order, for the groups present."""
+    return {
+        g: np.column_stack([columns[m] for m in members])
+        for g, members in COLUMN_GROUPS.items()
+        if members[0] in columns
+    }
+
+
+def orientation_from_blocks(
+    blocks: Mapping[str, np.ndarray], source: str
+) -> tuple[np.ndarray | None, int | None]:
+    """(N, 4) sensor -> global quaternions (scalar first, w >= 0 for Mat/Euler) from one column group, and the
+    first row that is not a rotation (or None). ``(None, None)`` when the group is absent.
+
+    Args:
+        blocks: Group -> (N, k) values, as from :func:`group_blocks`.
+        source: ``"Quat"`` (``Quat_q0..q3`` or ``Quat_w..z``), ``"Mat"`` (column-major ``Mat[r][c]``) or
+            ``"Euler"`` (``Roll Pitch Yaw`` [deg], Z-Y'-X'').
+    """
+    if source == "Quat":
+        quat = blocks.get("Quat", blocks.get("Quat_wxyz"))
+        if quat is None:
+            return None, None
+        norm2 = np.einsum("ij,ij->i", quat, quat)
+        bad = np.flatnonzero(np.abs(norm2 - 1.0) > 2e-2)  # NaN rows compare False
+        return quat, (int(bad[0]) if bad.size else None)
+    if source == "Mat" and "Mat" in blocks:
+        mats = matrix_from_xsens_mat_columns(blocks["Mat"])
+    elif source == "Euler" and "Euler" in blocks:
+        angles = blocks["Euler"]
+        mats = np.full((angles.shape[0], 3, 3), np.nan)
+        ok = np.all(np.isfinite(angles), axis=1)
+        mats[ok] = matrix_from_xsens_euler_deg(angles[ok, 0], angles[ok, 1], angles[ok, 2])
+    else:
+        return None, None
+    quat = np.full((mats.shape[0], 4), np.nan)
+    ok = np.all(np.isfinite(mats), axis=(1, 2))
+    err = np.abs(np.einsum("nij,nkj->nik", mats[ok], mats[ok]) - np.eye(3)).max(axis=(1, 2), initial=0.0)
+    det = np.linalg.det(mats[ok]) if ok.any() else np.ones(0)
+    bad = np.flatnonzero(ok)[(err > 1e-2) | (det <= 0.0)]
+    if bad.size:
+        return quat, int(bad[0])
+    if ok.any():
+        quat[ok] = wxyz_from_rotation(Rotation.from_matrix(mats[ok]))
+    return quat, None
