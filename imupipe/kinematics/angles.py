@@ -21,6 +21,7 @@ Any subset of segments works; missing coordinates are NaN and listed in ``unavai
 
 from __future__ import annotations
 
+from collections.abc import Collection
 from dataclasses import replace
 from typing import Any
 
@@ -81,6 +82,7 @@ def compute_angles_from_orientations(
     gyr_in_sensor_by_segment: dict[str, np.ndarray] | None = None,
     acc_in_sensor_by_segment: dict[str, np.ndarray] | None = None,
     device_id_by_segment: dict[str, str] | None = None,
+    shared_heading_segments: Collection[str] | None = None,
 ) -> AnglesResult:
     """Angles from per-segment fused orientations (no fusion or trial objects needed).
 
@@ -95,6 +97,8 @@ def compute_angles_from_orientations(
             orientations).
         acc_in_sensor_by_segment: Optional raw specific force (N, 3) [m/s^2] for the still test.
         device_id_by_segment: Optional device IDs for the calibration report.
+        shared_heading_segments: Segments whose heading refers to the common magnetic north (9-axis fusion);
+            None = all. Axes are borrowed only between two of them (see :mod:`.body_calibration`).
 
     Raises:
         CalibrationError: No static pose, or no segment could be calibrated (or any, with ``strict``).
@@ -126,7 +130,9 @@ def compute_angles_from_orientations(
     if not segs:
         raise CalibrationError("angles: no sensor mapped to any of the segments shank, thigh, trunk, arm")
     window = find_static_window(t, gyro_norm, acc_norm, params)
-    cal, reasons = calibrate_body(rot, ok, omega, dt_s, window, params, device_id_by_segment or {})
+    cal, reasons = calibrate_body(
+        rot, ok, omega, dt_s, window, params, device_id_by_segment or {}, shared_heading_segments
+    )
     if not cal:
         raise CalibrationError("angles: no segment could be calibrated: " + "; ".join(reasons.values()))
 
@@ -254,6 +260,7 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
     gyr: dict[str, np.ndarray] = {}
     acc: dict[str, np.ndarray] = {}
     devices: dict[str, str] = {}
+    shared_heading: list[str] = []
     notes: list[str] = []
     for dev in sorted(trial.segment_of_sensor):
         seg = str(trial.segment_of_sensor[dev]).strip().lower()
@@ -269,6 +276,8 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
         if std is not None:
             stds[seg] = np.asarray(std, dtype=float)
         devices[seg] = dev
+        if (getattr(so, "stats", None) or {}).get("mode", "9axis") != "6axis":
+            shared_heading.append(seg)
         sensor = trial.sensors.get(dev)
         if sensor is not None and sensor.gyr_in_sensor_rad_s is not None:
             gyr[seg] = sensor.gyr_in_sensor_rad_s
@@ -283,6 +292,7 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
         gyr_in_sensor_by_segment=gyr,
         acc_in_sensor_by_segment=acc,
         device_id_by_segment=devices,
+        shared_heading_segments=shared_heading,
     )
     diagnostics = dict(result.diagnostics, notes=notes + list(result.diagnostics.get("notes", [])))
     return replace(result, diagnostics=diagnostics)

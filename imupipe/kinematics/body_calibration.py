@@ -1,20 +1,28 @@
-"""Calibrate every sensor of a body: anatomical signs, the arm's sign from its neighbour, borrowed axes.
+"""Calibrate every sensor of a body: anatomical signs, the arm's sign from the trunk, borrowed axes.
+
+The arm's sign comes from the trunk's sagittal rate (:func:`.calibration.sign_from_rate_correlation`): gyro
+rates only, no heading, so it holds in 6-axis fusion, where each sensor's fused heading is arbitrary.
 
 A segment that barely rotates (the arm of a subject with arms crossed) has no functional axis of its own. Its
 mediolateral axis is then *transported* from a functionally calibrated neighbour through the static pose:
 ``ml_in_B = mean_k(B_from_world_k * world_from_A_k) ml_in_A`` over the static window. This uses the two sensors'
-fused headings, which disagree by a few degrees (fusion-anchors.md); an axis error about the vertical changes the
-sagittal angle only to second order, and a barely rotating segment's angle hardly depends on its axis at all.
+fused headings: with a magnetometer (9-axis) they share magnetic north and disagree by a few degrees
+(fusion-anchors.md); an axis error about the vertical changes the sagittal angle only to second order, and a
+barely rotating segment's angle hardly depends on its axis at all. Without one (6-axis) the headings differ by
+anything (65-141 deg seen on synthetic trials), so the transported axis is wrong by as much, sign included:
+the segment is then refused with the reason (``shared_heading_segments``).
 """
 
 from __future__ import annotations
+
+from collections.abc import Collection
 
 import numpy as np
 from scipy.spatial.transform import Rotation
 
 from ..conventions import SEGMENTS
 from ..errors import CalibrationError
-from .calibration import SensorCalibration, calibrate_segment
+from .calibration import SensorCalibration, calibrate_segment, sagittal_rate
 from .params import AnglesParams
 from .static import StaticWindow
 
@@ -25,8 +33,10 @@ BORROW_ORDER: dict[str, tuple[str, ...]] = {
     "trunk": ("thigh", "arm", "shank"),
     "arm": ("trunk", "thigh", "shank"),
 }
-#: Segments whose sign comes from a calibrated neighbour (no anatomical rule), with the neighbours to ask.
-SIGN_FROM_NEIGHBOUR: dict[str, tuple[str, ...]] = {"arm": ("trunk", "thigh", "shank")}
+#: Segments whose sign comes from a calibrated neighbour (no anatomical rule), with the neighbours to ask. Only
+#: the trunk carries the arm; the thigh's rate is not in phase with the arm's (it rises while the trunk first
+#: leans forward, then back), so without a trunk the arm falls back to the trunk's excursion rule.
+SIGN_FROM_NEIGHBOUR: dict[str, tuple[str, ...]] = {"arm": ("trunk",)}
 
 
 def transport_axis(
@@ -60,9 +70,11 @@ def calibrate_body(
     window: StaticWindow,
     params: AnglesParams,
     device_ids: dict[str, str],
+    shared_heading_segments: Collection[str] | None = None,
 ) -> tuple[dict[str, SensorCalibration], dict[str, str]]:
-    """Calibrate every segment with a sensor (shank, thigh, trunk by anatomy; the arm's sign from a neighbour),
-    then borrow axes for segments that did not rotate enough or had no dominant axis (``borrow_axis``).
+    """Calibrate every segment with a sensor (shank, thigh, trunk by anatomy; the arm's sign from the trunk's
+    sagittal rate), then borrow axes for segments that did not rotate enough or had no dominant axis
+    (``borrow_axis``), between segments whose headings are shared.
 
     Args:
         rot: Segment -> (N,) world_from_sensor (identity where invalid).
@@ -72,6 +84,8 @@ def calibrate_body(
         window: Static upright window.
         params: Settings.
         device_ids: Segment -> device ID, for the report.
+        shared_heading_segments: Segments whose fused heading refers to the common (magnetic) north, i.e.
+            fused with a magnetometer; None = all. An axis is transported only between two of them.
 
     Returns:
         The calibrations by segment, and segment -> reason for those refused.
@@ -87,9 +101,8 @@ def calibrate_body(
         ref = None
         anchor = next((s for s in SIGN_FROM_NEIGHBOUR.get(seg, ()) if s in cal), None)
         if anchor is not None:
-            ref = transport_axis(
-                rot[anchor], rot[seg], ok[seg] & ok[anchor], window, cal[anchor].ml_axis_in_sensor
-            )
+            rate = sagittal_rate(omega[anchor], cal[anchor].ml_axis_in_sensor)
+            ref = (anchor, np.where(ok[anchor], rate, np.nan))
         try:
             cal[seg] = calibrate_segment(
                 seg,
@@ -99,7 +112,7 @@ def calibrate_body(
                 window,
                 params,
                 device_id=device_ids.get(seg),
-                sign_reference_in_sensor=ref,
+                sign_reference=ref,
                 valid=ok[seg],
             )
         except CalibrationError as cal_err:
@@ -109,7 +122,14 @@ def calibrate_body(
         err: CalibrationError = first_err
         src = next((s for s in BORROW_ORDER[seg] if s in cal and cal[s].axis_source == "functional"), None)
         movement_problem = "no rotation" in str(err) or "ambiguous" in str(err)
-        if params.borrow_axis and movement_problem and src is not None:
+        shared = set(rot) if shared_heading_segments is None else set(shared_heading_segments)
+        if params.borrow_axis and movement_problem and src is not None and not {seg, src} <= shared:
+            err = CalibrationError(
+                f"{err}; cannot borrow the {src}'s axis: without a magnetometer (6-axis fusion) each sensor's "
+                "heading is arbitrary, so an axis cannot be carried from one sensor to another (use 9-axis "
+                "fusion, or a trial where this segment rotates)"
+            )
+        elif params.borrow_axis and movement_problem and src is not None:
             try:
                 axis = transport_axis(
                     rot[src], rot[seg], ok[seg] & ok[src], window, cal[src].ml_axis_in_sensor

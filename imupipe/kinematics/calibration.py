@@ -19,9 +19,16 @@ its proximal end (up when standing upright), so that upright stance is ``world_f
   eigenvalue ratio of 0.88 (ambiguous), the heading-free rate 0.09.
 * Sign of y, by anatomy, judged on the sagittal angle over the large excursions (|angle| >= half its maximum):
   the thigh's is negative (seated ~ -1.45 rad), the shank's positive (tibia forward, ~ +0.3), the trunk's
-  positive (forward lean during the transitions). The arm (no anatomical rule: it may swing or stay crossed)
-  takes the sign that makes its axis point the same way in the world as an already calibrated segment's
-  (their headings differ by a few degrees at most, the sign by 180); alone, it follows the trunk rule.
+  positive (forward lean during the transitions). The arm has no excursion rule of its own (it may swing or stay
+  crossed); it takes the sign that makes its sagittal rate ``omega . y`` (gyro on its own ML axis) positively
+  correlated with the calibrated trunk's over the moving samples (:func:`sign_from_rate_correlation`). The
+  shoulder sits on the trunk, so the arm's absolute rotation is the trunk's plus the shoulder's; in sit-to-stand
+  the trunk flexes and extends by 30-50 deg and the arms, crossed, hanging or reaching forward, are carried with
+  it (the shoulder moves less, and reaching forward is in phase with the trunk lean): the correlation is
+  strongly positive (+0.93...+0.95 on the synthetic seeds). The rule uses no heading, so it holds in 6-axis
+  fusion where every sensor's heading is arbitrary; when ``|correlation| < MIN_SIGN_CORRELATION`` (arms swung
+  against the trunk, a still trunk) it refuses rather than guess. Without a trunk, the arm follows the trunk's
+  excursion rule.
 
 Residuals: ``axis_tilt_rad`` = angle between the functional axis and the plane perpendicular to the vertical
 (before orthogonalisation), ``axis_spread_rad`` = RMS angle between the axes of the single movement bouts and
@@ -42,6 +49,11 @@ from .static import StaticWindow, vertical_in_sensor
 
 #: Expected sign of each segment's sagittal angle over its large excursions (see the module docstring).
 ANATOMICAL_EXCURSION_SIGN: dict[str, float] = {"shank": 1.0, "thigh": -1.0, "trunk": 1.0, "arm": 1.0}
+#: Least |correlation| of the sagittal rates that decides a sign from a neighbour [-] (synthetic arm-trunk:
+#: +0.93...+0.95; a sign flip would read -0.93).
+MIN_SIGN_CORRELATION = 0.5
+#: Least number of moving samples (either rate above ``moving_rate_min_rad_s``) to judge the correlation.
+MIN_SIGN_SAMPLES = 20
 
 
 @dataclass(frozen=True)
@@ -184,6 +196,51 @@ def frame_from_axes(vertical_in_sensor: np.ndarray, ml_in_sensor: np.ndarray) ->
     return Rotation.from_matrix(np.column_stack([x, y, v])), tilt
 
 
+def sagittal_rate(omega_in_sensor: np.ndarray, ml_axis_in_sensor: np.ndarray) -> np.ndarray:
+    """Sagittal angular rate (N,) [rad/s]: the sensor's rate (N, 3) projected on the segment's ML axis (3,),
+    both in the sensor frame. Heading-free (no orientation involved)."""
+    return np.asarray(omega_in_sensor, dtype=float) @ np.asarray(ml_axis_in_sensor, dtype=float)
+
+
+def sign_from_rate_correlation(
+    segment: str, rate_rad_s: np.ndarray, reference: tuple[str, np.ndarray], moving_rate_min_rad_s: float
+) -> tuple[bool, float]:
+    """Whether to flip a candidate axis so that its sagittal rate correlates positively with a neighbour's.
+
+    Args:
+        segment: The candidate segment (for messages).
+        rate_rad_s: (N,) the candidate's sagittal rate with the candidate sign [rad/s].
+        reference: ``(neighbour name, (N,) its calibrated sagittal rate [rad/s])``.
+        moving_rate_min_rad_s: Samples where either rate exceeds this enter the correlation.
+
+    Returns:
+        ``(flip, correlation)``; the correlation ``sum(a b) / sqrt(sum(a^2) sum(b^2))`` (uncentred: rates are
+        zero at rest) is that of the candidate sign, before the flip.
+
+    Raises:
+        CalibrationError: Too few moving samples, or ``|correlation| < MIN_SIGN_CORRELATION``.
+    """
+    name, ref = reference
+    a = np.asarray(rate_rad_s, dtype=float)
+    b = np.asarray(ref, dtype=float)
+    fin = np.isfinite(a) & np.isfinite(b)
+    use = fin & ((np.abs(a) > moving_rate_min_rad_s) | (np.abs(b) > moving_rate_min_rad_s))
+    if int(use.sum()) < MIN_SIGN_SAMPLES:
+        raise CalibrationError(
+            f"{segment}: sign undecided: {int(use.sum())} samples where it or the {name} turns faster than "
+            f"{moving_rate_min_rad_s} rad/s (need {MIN_SIGN_SAMPLES}) to correlate their sagittal rates"
+        )
+    au, bu = a[use], b[use]
+    corr = float(au @ bu / np.sqrt((au @ au) * (bu @ bu)))
+    if abs(corr) < MIN_SIGN_CORRELATION:
+        raise CalibrationError(
+            f"{segment}: sign undecided: its sagittal rate correlates {corr:+.2f} with the {name}'s (need "
+            f"|r| >= {MIN_SIGN_CORRELATION}): it does not move with the {name}; set its sign by hand or "
+            "record a trial where it is carried by the trunk"
+        )
+    return corr < 0.0, corr
+
+
 def calibrate_segment(
     segment: str,
     world_from_sensor: Rotation,
@@ -194,7 +251,7 @@ def calibrate_segment(
     *,
     device_id: str | None = None,
     borrowed: tuple[str, np.ndarray] | None = None,
-    sign_reference_in_sensor: np.ndarray | None = None,
+    sign_reference: tuple[str, np.ndarray] | None = None,
     valid: np.ndarray | None = None,
 ) -> SensorCalibration:
     """Calibrate one sensor on ``segment`` (see the module docstring).
@@ -208,13 +265,15 @@ def calibrate_segment(
         params: Thresholds.
         device_id: For the report.
         borrowed: ``(source segment, ML axis in this sensor's frame)`` to use instead of a functional axis.
-        sign_reference_in_sensor: A calibrated segment's ML axis in this sensor's frame: decides the sign
-            instead of anatomy (used for the arm).
+        sign_reference: ``(neighbour, (N,) its calibrated sagittal rate [rad/s])``: the sign makes this
+            segment's sagittal rate correlate positively with it, instead of anatomy (used for the arm; see
+            :func:`sign_from_rate_correlation`).
         valid: (N,) False where the orientation is a placeholder (dropped sample); default all valid.
 
     Raises:
-        CalibrationError: No valid static orientation, no rotation, ambiguous or tilted axis.
+        CalibrationError: No valid static orientation, no rotation, ambiguous or tilted axis, sign undecided.
     """
+    omega_raw = np.asarray(omega_in_sensor, dtype=float)
     vertical, v_spread = vertical_in_sensor(world_from_sensor, window, valid)
     up_in_sensor = world_from_sensor.inv().apply(np.array([0.0, 0.0, 1.0]))
     if valid is not None:
@@ -240,10 +299,13 @@ def calibrate_segment(
     if borrowed is not None:
         sign_rule = f"as {borrowed[0]} (transported)"
         flip = False
-    elif sign_reference_in_sensor is not None:
+    elif sign_reference is not None:
         y_now = sensor_from_static.apply(np.array([0.0, 1.0, 0.0]))
-        flip = float(y_now @ sign_reference_in_sensor) < 0.0
-        sign_rule = "same world direction as a calibrated segment"
+        rate = sagittal_rate(omega_raw, y_now)
+        if valid is not None:
+            rate = np.where(np.asarray(valid, dtype=bool), rate, np.nan)
+        flip, corr = sign_from_rate_correlation(segment, rate, sign_reference, params.moving_rate_min_rad_s)
+        sign_rule = f"sagittal rate correlates with {sign_reference[0]} ({abs(corr):+.2f})"
     else:
         theta = sagittal_angle(sensor_from_static.inv().apply(up_in_sensor))
         big = np.isfinite(theta) & (np.abs(theta) >= 0.5 * np.nanmax(np.abs(theta)))

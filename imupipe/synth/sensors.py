@@ -5,13 +5,25 @@ the MTw's own frame. The sensor's true orientation is
 
     world_from_sensor(t) = world_from_segment(t) * Exp(a(t)) * segment_from_sensor
 
-with a(t) the skin-motion artefact (rotation vector in the segment frame, zero at rest). Readings, all in the
-sensor frame: specific force f = R_ws^T (p'' - g) (at rest +9.81 along the up axis), angular rate
-ω = S^T (Exp(a)^T φ' y + J_r(a) a'), with S = segment_from_sensor, J_r the right Jacobian of SO(3), and the
-magnetic field R_ws^T (m_earth + m_dipole(p)).
+with a(t) the skin-motion artefact (rotation vector in the segment frame, zero at rest).
+
+Sample convention (as an Xsens MTw, whose strapdown integration outputs orientation and velocity increments over
+each sample interval: Gyr = ΔOri/Δt, Acc = Δv/Δt + gravity term): sample k of the gyro and of the accelerometer is
+the MEAN over the interval (t_{k-1}, t_k] ending at it, in the sensor frame,
+
+    ω_k = Log(R_ws(t_{k-1})^T R_ws(t_k)) / Δt            (exact net rotation of the interval, body frame)
+    f_k = (1/Δt) ∫_{t_{k-1}}^{t_k} R_ws(t)^T (p''(t) - g) dt   (Gauss–Legendre quadrature, 4 nodes)
+
+so that composing ``R_k = R_{k-1} Exp(ω_k Δt)`` reproduces the true orientation exactly (at rest f = +9.81
+along the up axis). The magnetometer R_ws(t_k)^T (m_earth + m_dipole(p(t_k))) and the orientation/position
+truth are instantaneous at t_k. (The instantaneous rate would be ω = S^T (Exp(a)^T φ' y + J_r(a) a'),
+S = segment_from_sensor, J_r the right Jacobian of SO(3); the interval mean equals it at the interval's midpoint
+to O(Δt²).)
 """
 
 from __future__ import annotations
+
+from typing import Protocol
 
 import numpy as np
 from scipy.spatial.transform import Rotation
@@ -69,35 +81,42 @@ def so3_right_jacobian(rotvec: np.ndarray) -> np.ndarray:
     return np.eye(3)[None] - c1[:, None, None] * k + c2[:, None, None] * (k @ k)
 
 
+#: Gauss–Legendre nodes on [-1, 1] and weights of the interval mean of the specific force (exact for
+#: polynomials of degree 7 in time).
+GAUSS_NODES, GAUSS_WEIGHTS = np.polynomial.legendre.leggauss(4)
+
+
+class SensorMotion(Protocol):
+    """The true motion of one sensor at arbitrary times (N,) [s]."""
+
+    def __call__(self, time_s: np.ndarray) -> tuple[Rotation, np.ndarray]:
+        """world_from_sensor (N rotations) and the acceleration (N, 3) of the sensor origin relative to the
+        world, in the world frame [m/s^2]."""
+        ...
+
+
 def ideal_readings(
-    world_from_segment: Rotation,
-    segment_rate_rad_s: np.ndarray,
-    sensor_from_segment: Rotation,
-    artefact_rotvec: np.ndarray,
-    artefact_rotvec_rate: np.ndarray,
-    sensor_acc_in_world_mps2: np.ndarray,
+    sensor_motion: SensorMotion, time_s: np.ndarray, dt_s: float
 ) -> tuple[Rotation, np.ndarray, np.ndarray]:
-    """True sensor orientation and its error-free readings.
+    """True sensor orientation at the sample times and the error-free interval-mean readings (module docstring).
 
     Args:
-        world_from_segment: N segment orientations.
-        segment_rate_rad_s: (N,) φ' of the segment [rad/s] (rotation about the segment's y axis).
-        sensor_from_segment: The constant mounting rotation.
-        artefact_rotvec: (N, 3) artefact a(t) in the segment frame [rad]; artefact_rotvec_rate its derivative.
-        sensor_acc_in_world_mps2: (N, 3) acceleration of the sensor origin relative to the world, in world.
+        sensor_motion: The sensor's true motion as a function of time.
+        time_s: (N,) sample times t_k [s]; sample k stands for the interval (t_k - dt_s, t_k].
+        dt_s: Sample interval [s].
 
     Returns:
-        world_from_sensor (N rotations), specific force (N, 3) [m/s^2] and angular rate (N, 3) [rad/s], both in
-        the sensor frame.
+        world_from_sensor at t_k (N rotations); the specific force (N, 3) [m/s^2] and the angular rate (N, 3)
+        [rad/s] of the sensor relative to the world, both means over (t_k - dt_s, t_k] in the sensor frame.
     """
-    artefact = Rotation.from_rotvec(artefact_rotvec)
-    segment_from_sensor = sensor_from_segment.inv()
-    world_from_sensor = world_from_segment * artefact * segment_from_sensor
-    omega_seg = segment_rate_rad_s[:, None] * np.array([0.0, 1.0, 0.0])
-    jr = so3_right_jacobian(artefact_rotvec)
-    omega_art = artefact.inv().apply(omega_seg) + np.einsum("nij,nj->ni", jr, artefact_rotvec_rate)
-    gyr = sensor_from_segment.apply(omega_art)
-    acc = world_from_sensor.inv().apply(sensor_acc_in_world_mps2 - GRAVITY_IN_WORLD_MPS2)
+    t = np.asarray(time_s, dtype=float)
+    world_from_sensor, _ = sensor_motion(t)
+    world_from_previous, _ = sensor_motion(t - dt_s)
+    gyr = (world_from_previous.inv() * world_from_sensor).as_rotvec() / dt_s
+    acc = np.zeros((t.size, 3))
+    for node, weight in zip(GAUSS_NODES, GAUSS_WEIGHTS, strict=True):
+        r, a = sensor_motion(t - 0.5 * dt_s * (1.0 - node))
+        acc += 0.5 * weight * r.inv().apply(a - GRAVITY_IN_WORLD_MPS2)
     return world_from_sensor, acc, gyr
 
 

@@ -31,6 +31,8 @@ class SynthSensor:
         kept: (N,) True where the file has a row (inside its span and not dropped).
         acc_in_sensor_mps2, gyr_in_sensor_rad_s, mag_in_sensor_au: (N, 3) signals as written (with errors).
         acc_true_in_sensor_mps2, gyr_true_in_sensor_rad_s, mag_true_in_sensor_au: (N, 3) error-free signals.
+            Specific force and angular rate are means over the interval (t_{k-1}, t_k] ending at the sample (the
+            MTw's convention, see :mod:`imupipe.synth.sensors`); the magnetic field is instantaneous.
         world_from_sensor_quat_wxyz: (N, 4) true orientation (sensor -> world NWU), artefact included.
         onboard_quat_wxyz: (N, 4) the simulated on-board estimate (truth plus noise), or None.
         position_in_world_m: (N, 3) true sensor origin in the world (ankle above the world origin) [m].
@@ -112,6 +114,47 @@ def _durations(cfg: SynthConfig) -> tuple[np.ndarray, np.ndarray]:
     return nominal[None, :] * (1.0 + jitter), offsets
 
 
+class _SensorMotion:
+    """The true motion of one sensor (segment motion, mount, skin-motion artefacts) at arbitrary times."""
+
+    def __init__(
+        self,
+        mot: Motion,
+        body: kinematics.Body,
+        segment: str,
+        sensor_from_segment: Rotation,
+        position_in_segment_m: np.ndarray,
+        artefact_axes_rad: np.ndarray,
+        artefact_dirs_m: np.ndarray,
+    ) -> None:
+        self._mot, self._body, self._segment = mot, body, segment
+        self._segment_from_sensor = sensor_from_segment.inv()
+        self._r0 = position_in_segment_m
+        self._axes, self._dirs = artefact_axes_rad, artefact_dirs_m
+
+    def _state(self, time_s: np.ndarray) -> tuple[Rotation, np.ndarray, np.ndarray]:
+        """world_from_sensor, position and acceleration (N, 3) of the sensor origin in the world."""
+        q, qd, qdd, _ = self._mot.evaluate(time_s)
+        seg = kinematics.chain_motion(self._body, q, qd, qdd)[self._segment]
+        bump_idx, g, dg, ddg = motion.transition_bump(self._mot, time_s)
+        active = bump_idx >= 0
+        sel = np.where(active, bump_idx, 0)
+        rot_dir = np.where(active[:, None], self._axes[sel], 0.0)
+        tr_dir = np.where(active[:, None], self._dirs[sel], 0.0)
+        b, db, ddb = tr_dir * g[:, None], tr_dir * dg[:, None], tr_dir * ddg[:, None]
+        pos, _vel, acc_world = kinematics.point_motion(self._body, seg, self._r0[None, :] + b, db, ddb)
+        artefact = Rotation.from_rotvec(rot_dir * g[:, None])
+        world_from_sensor = kinematics.world_from_segment(self._body, seg) * artefact * self._segment_from_sensor
+        return world_from_sensor, pos, acc_world
+
+    def __call__(self, time_s: np.ndarray) -> tuple[Rotation, np.ndarray]:
+        world_from_sensor, _pos, acc_world = self._state(time_s)
+        return world_from_sensor, acc_world
+
+    def position_in_world_m(self, time_s: np.ndarray) -> np.ndarray:
+        return self._state(time_s)[1]
+
+
 def generate_trial(cfg: SynthConfig) -> SynthTrial:
     """Simulate the trial described by ``cfg`` (deterministic for a given config and seed)."""
     dt_s = 1.0 / cfg.rate_hz
@@ -141,7 +184,6 @@ def generate_trial(cfg: SynthConfig) -> SynthTrial:
     body = kinematics.make_body(cfg.height_m, heading)
     chain = kinematics.chain_motion(body, q, qd, qdd)
     w_from_seg = {s: kinematics.world_from_segment(body, chain[s]) for s in SEGMENTS}
-    bump_idx, g, dg, ddg = motion.transition_bump(mot, time_s)
 
     world_dipole = body.world_from_model.apply(np.asarray(cfg.chair_dipole_in_model_m))
     earth = sensors.earth_field_in_world(cfg.mag_dip_rad)
@@ -161,18 +203,9 @@ def generate_trial(cfg: SynthConfig) -> SynthTrial:
         n_tr = max(len(mot.transitions), 1)
         axes = sensors.random_unit_vectors(rng_art, n_tr) * cfg.artefact_rotation_rad
         dirs = sensors.random_unit_vectors(rng_art, n_tr) * cfg.artefact_translation_m
-        active = bump_idx >= 0
-        sel = np.where(active, bump_idx, 0)
-        rot_dir = np.where(active[:, None], axes[sel], 0.0)
-        tr_dir = np.where(active[:, None], dirs[sel], 0.0)
-        a, da = rot_dir * g[:, None], rot_dir * dg[:, None]
-        b, db, ddb = tr_dir * g[:, None], tr_dir * dg[:, None], tr_dir * ddg[:, None]
-
-        seg = chain[spec.segment]
-        pos, _vel, acc_world = kinematics.point_motion(body, seg, r0[None, :] + b, db, ddb)
-        w_from_s, acc_true, gyr_true = sensors.ideal_readings(
-            w_from_seg[spec.segment], seg.rate_rad_s, s_from_seg, a, da, acc_world
-        )
+        motion_of_sensor = _SensorMotion(mot, body, spec.segment, s_from_seg, r0, axes, dirs)
+        w_from_s, acc_true, gyr_true = sensors.ideal_readings(motion_of_sensor, time_s, dt_s)
+        pos = motion_of_sensor.position_in_world_m(time_s)
         field = earth[None, :] + sensors.dipole_field_in_world(
             pos, world_dipole, cfg.mag_disturbance_au, cfg.mag_disturbance_ref_m
         )

@@ -78,7 +78,10 @@ def make_truth(
     skin_rad: float = np.radians(0.5),
     segments: tuple[str, ...] = SEGMENTS,
     trunk_static_rad: float = 0.0,
+    arm_swing_hz: float | None = None,
 ) -> OrientationTruth:
+    """Truth and "fused" orientations; ``arm_swing_hz`` replaces the arm's motion (carried by the trunk) by a
+    0.35 rad sinusoidal swing at that frequency after the static pose, unrelated to the trunk's motion."""
     rng = np.random.default_rng(seed)
     duration = static_s + reps * 11.0 + 1.0
     t = np.arange(0.0, duration, 1.0 / rate_hz)
@@ -95,6 +98,9 @@ def make_truth(
         "trunk": g[2] * (0.15 * s + 0.6 * bump) + sway + trunk_static_rad,
         "arm": g[3] * (0.15 * s + 0.35 * bump) + sway,
     }
+    if arm_swing_hz is not None:
+        moving = t > static_s + 0.5
+        angles["arm"] = sway + np.where(moving, 0.35 * np.sin(2 * np.pi * arm_swing_hz * (t - static_s - 0.5)), 0.0)
     joints = {
         "ankle": angles["shank"],
         "knee": angles["thigh"] - angles["shank"],

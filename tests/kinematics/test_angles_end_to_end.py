@@ -8,7 +8,7 @@ Targets (issue 3): sagittal segment angles <= 1.0 deg RMS, joint angles <= 1.5 d
 import numpy as np
 import pytest
 
-from imupipe.fusion import fuse_trial
+from imupipe.fusion import FusionParams, fuse_trial
 from imupipe.io.trial import read_trial
 from imupipe.kinematics import AnglesParams, compute_angles
 from imupipe.synth import SynthConfig, generate_trial, write_trial
@@ -42,3 +42,26 @@ def test_synthetic_trials_meet_the_angle_targets(tmp_path, seed):
         true_mount = next(s for s in synth.sensors.values() if s.segment == seg).sensor_from_segment_quat_wxyz
         w = abs(float(np.dot(true_mount, cal.sensor_from_segment_quat_wxyz)))
         assert np.degrees(2 * np.arccos(min(1.0, w))) < 3.0, seg  # mounting recovered, sign included
+
+
+@pytest.mark.parametrize("seed", [1, 3, 5])
+def test_six_axis_fusion_gets_the_arm_sign_right(tmp_path, seed):
+    """Without a magnetometer every sensor's heading is arbitrary; the arm's sign must not go through it.
+
+    On these seeds the fused arm and trunk headings differ by more than 90 deg, where a sign taken by
+    transporting the trunk's axis through the headings comes out reversed (arm RMS ~13 deg)."""
+    synth = generate_trial(SynthConfig(seed=seed))
+    folder = write_trial(synth, tmp_path / "trial")
+    trial = read_trial(folder, sensors={dev: s.segment for dev, s in synth.sensors.items()})
+    fusion = fuse_trial(trial, FusionParams(mode="6axis"))
+    res = compute_angles(trial, fusion, AnglesParams())
+    assert res.unavailable == {}
+    assert abs(res.diagnostics["heading_offset_rad"]["shoulder"]) > np.radians(90)  # the trap is armed
+    cal = res.calibration["arm"]
+    assert cal.sign_rule.startswith("sagittal rate correlates with trunk (+0.9")
+    true_mount = next(s for s in synth.sensors.values() if s.segment == "arm").sensor_from_segment_quat_wxyz
+    w = abs(float(np.dot(true_mount, cal.sensor_from_segment_quat_wxyz)))
+    assert np.degrees(2 * np.arccos(min(1.0, w))) < 3.0  # mounting recovered, sign included
+    common = synth.common
+    assert _rms_deg(res.q["arm"], synth.segment_angles[common, 3]) <= 1.0
+    assert _rms_deg(res.q["shoulder"], synth.q[common, 3]) <= 1.5

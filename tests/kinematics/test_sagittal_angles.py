@@ -10,7 +10,7 @@ from scipy.spatial.transform import Rotation
 from imupipe.errors import CalibrationError
 from imupipe.io.streams import SyncedSensor, SyncedTrial
 from imupipe.kinematics import ANGLE_NAMES, AnglesParams, compute_angles, compute_angles_from_orientations
-from imupipe.kinematics.calibration import sagittal_angle
+from imupipe.kinematics.calibration import sagittal_angle, sign_from_rate_correlation
 from imupipe.kinematics.static import angular_rate_in_sensor
 from imupipe.rotations import rotation_from_wxyz, wxyz_from_rotation
 
@@ -59,9 +59,10 @@ def test_sagittal_angle_ignores_heading_exactly():
 def test_pipeline_is_unaffected_by_each_sensors_heading():
     truth = make_truth(7)
     base = compute_angles_from_orientations(truth.time_s, truth.quat_wxyz, truth.attitude_std)
-    # A different constant heading per sensor (magnetic north anywhere): identical angles.
+    # A different constant heading per sensor (magnetic north anywhere, as in 6-axis fusion; neighbours 115 deg
+    # apart, beyond the 90 deg where a sign taken through the headings flips): identical angles.
     turned = {
-        seg: wxyz_from_rotation(Rotation.from_euler("z", [0.5 + i]) * rotation_from_wxyz(q))
+        seg: wxyz_from_rotation(Rotation.from_euler("z", [0.5 + 2.0 * i]) * rotation_from_wxyz(q))
         for i, (seg, q) in enumerate(truth.quat_wxyz.items())
     }
     res = compute_angles_from_orientations(truth.time_s, turned, truth.attitude_std)
@@ -125,6 +126,66 @@ def test_a_segment_without_rotation_borrows_an_axis_or_becomes_unavailable():
         )
     with pytest.raises(CalibrationError, match="no segment could be calibrated"):
         compute_angles_from_orientations(truth.time_s, {"arm": quats["arm"]}, None)
+
+
+def _arbitrary_headings(quat_wxyz, seed):
+    """Each sensor turned by its own random constant heading: what 6-axis fusion gives."""
+    rng = np.random.default_rng(seed)
+    return {
+        seg: wxyz_from_rotation(Rotation.from_euler("z", [rng.uniform(-np.pi, np.pi)]) * rotation_from_wxyz(q))
+        for seg, q in quat_wxyz.items()
+    }
+
+
+@pytest.mark.parametrize("seed", range(8))
+def test_arm_sign_comes_from_the_trunk_rate_whatever_the_headings(seed):
+    truth = make_truth(seed, heading_error_rad=0.0)
+    quats = _arbitrary_headings(truth.quat_wxyz, seed)
+    res = compute_angles_from_orientations(truth.time_s, quats, truth.attitude_std)
+    cal = res.calibration["arm"]
+    assert cal.sign_rule.startswith("sagittal rate correlates with trunk")
+    assert rms_deg(res.q["arm"], truth.angles["arm"]) < SEGMENT_TOL_DEG
+    # The recovered mounting (sign included) is the true one, up to a rotation about the ML axis (static pose).
+    ml_true = truth.sensor_from_segment["arm"].apply([0.0, 1.0, 0.0])
+    assert float(cal.ml_axis_in_sensor @ ml_true) > 0.99
+
+
+def test_arm_sign_is_refused_when_the_arm_does_not_move_with_the_trunk():
+    truth = make_truth(3, arm_swing_hz=0.37)
+    with pytest.raises(CalibrationError, match=r"arm: sign undecided: its sagittal rate correlates [+-]0\.\d\d"):
+        compute_angles_from_orientations(
+            truth.time_s, truth.quat_wxyz, truth.attitude_std, AnglesParams(strict=True)
+        )
+    res = compute_angles_from_orientations(truth.time_s, truth.quat_wxyz, truth.attitude_std)
+    assert "sign undecided" in res.unavailable["arm"] and res.unavailable["shoulder"].startswith("needs arm")
+    assert "trunk" in res.available and np.all(np.isnan(res.q["arm"]))
+
+
+def test_sign_correlation_rule_flips_and_refuses():
+    t = np.linspace(0.0, 10.0, 1001)
+    ref = np.sin(t)
+    assert sign_from_rate_correlation("arm", -0.5 * ref, ("trunk", ref), 0.15) == (True, pytest.approx(-1.0))
+    flip, corr = sign_from_rate_correlation("arm", 0.8 * ref + 0.1 * np.cos(7 * t), ("trunk", ref), 0.15)
+    assert not flip and corr > 0.9
+    with pytest.raises(CalibrationError, match="arm: sign undecided: 0 samples"):
+        sign_from_rate_correlation("arm", 0.01 * ref, ("trunk", 0.01 * ref), 0.15)
+    with pytest.raises(CalibrationError, match="correlates"):
+        sign_from_rate_correlation("arm", np.cos(t) * (t < 2 * np.pi), ("trunk", ref * (t < 2 * np.pi)), 0.15)
+
+
+def test_no_axis_is_borrowed_across_independent_headings():
+    """6-axis fusion: a segment without rotation cannot borrow an axis through arbitrary headings."""
+    truth = make_truth(3, heading_error_rad=0.0)
+    quats = _still_arm(SimpleNamespace(quat_wxyz=_arbitrary_headings(truth.quat_wxyz, 3), time_s=truth.time_s))
+    res = compute_angles_from_orientations(truth.time_s, quats, truth.attitude_std, shared_heading_segments=())
+    reason = res.unavailable["arm"]
+    assert "no rotation" in reason and "6-axis" in reason and "cannot borrow the trunk's axis" in reason
+    assert "arm" not in res.calibration and "trunk" in res.available
+    # Two sensors fused with a magnetometer share north: the arm may borrow from the trunk.
+    res = compute_angles_from_orientations(
+        truth.time_s, _still_arm(truth), truth.attitude_std, shared_heading_segments=("trunk", "arm")
+    )
+    assert res.calibration["arm"].axis_source == "borrowed from trunk"
 
 
 def test_dropped_samples_are_bridged_by_the_smoother():

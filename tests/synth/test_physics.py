@@ -13,11 +13,10 @@ ARTEFACTS = CLEAN.with_(artefact_rotation_rad=0.05, artefact_translation_m=0.01,
 
 
 def _integrate_gyro(start: Rotation, gyr: np.ndarray, dt_s: float) -> Rotation:
-    """Two-sample (trapezoid + coning term) strapdown integration of body rates."""
-    phi = (gyr[:-1] + gyr[1:]) * dt_s / 2 + dt_s**2 / 12 * np.cross(gyr[:-1], gyr[1:])
+    """Compose R_k = R_{k-1} Exp(ω_k dt): each sample is the mean rate over the interval ending at it."""
     out = [start]
     r = start
-    for step in Rotation.from_rotvec(phi):
+    for step in Rotation.from_rotvec(gyr[1:] * dt_s):
         r = r * step
         out.append(r)
     return Rotation.concatenate(out)
@@ -39,18 +38,35 @@ def test_integrated_gyro_reproduces_true_orientation(cfg):
     for s in trial.sensors.values():
         truth = rotation_from_wxyz(s.world_from_sensor_quat_wxyz)
         est = _integrate_gyro(truth[0], s.gyr_in_sensor_rad_s, 1.0 / cfg.rate_hz)
-        assert (truth.inv() * est).magnitude().max() < 1e-4, s.segment
+        # Exact up to rounding over ~5000 compositions (was 1e-4 with instantaneous rates and a 2-sample rule).
+        assert (truth.inv() * est).magnitude().max() < 1e-9, s.segment
 
 
-def test_gyro_equals_orientation_finite_difference_with_artefacts(artefact_1khz):
+def test_gyro_is_the_interval_rotation_with_artefacts(artefact_1khz):
+    """Sample k is Log(R_{k-1}^T R_k) / dt: the mean body rate over the interval ending at t_k."""
     trial = artefact_1khz
     dt = 1.0 / trial.rate_hz
     for s in trial.sensors.values():
         r = rotation_from_wxyz(s.world_from_sensor_quat_wxyz)
-        fd = (r[:-1].inv() * r[1:]).as_rotvec() / dt  # body rate at the midpoints
-        mid = 0.5 * (s.gyr_in_sensor_rad_s[:-1] + s.gyr_in_sensor_rad_s[1:])
-        assert np.abs(fd - mid).max() < 1e-4, s.segment
+        fd = (r[:-1].inv() * r[1:]).as_rotvec() / dt
+        assert np.abs(fd - s.gyr_in_sensor_rad_s[1:]).max() < 1e-9, s.segment
+        # Not the rate at the sample itself: half a sample later than the midpoint average of the old convention.
+        mid = 0.5 * (s.gyr_in_sensor_rad_s[1:-1] + s.gyr_in_sensor_rad_s[2:])
+        assert np.abs(fd[1:] - mid).max() > 1e-6, s.segment
         assert np.abs(s.gyr_in_sensor_rad_s).max() > 0.1  # the check is not vacuous
+
+
+def test_gyro_interval_mean_at_100hz_lags_the_sample_by_half_an_interval(clean):
+    """Sample k is the rate at t_k - dt/2, not at t_k: the mean of samples k and k+1 matches the centred
+    difference at t_k to O(dt^2), while sample k alone is off by the half-sample lag (10x larger)."""
+    dt = 1.0 / clean.rate_hz
+    for s in clean.sensors.values():
+        r = rotation_from_wxyz(s.world_from_sensor_quat_wxyz)
+        centred = (r[:-2].inv() * r[2:]).as_rotvec() / (2 * dt)  # rate at t_k
+        interval = s.gyr_in_sensor_rad_s[1:-1]  # rate at t_k - dt/2
+        nxt = s.gyr_in_sensor_rad_s[2:]  # rate at t_k + dt/2
+        np.testing.assert_allclose(0.5 * (interval + nxt), centred, atol=2e-4)
+        assert np.abs(interval - centred).max() > 10 * np.abs(0.5 * (interval + nxt) - centred).max()
 
 
 def test_accelerometer_at_rest_reads_gravity_up_in_sensor_frame(clean):
@@ -69,10 +85,12 @@ def test_specific_force_equals_differentiated_position_minus_gravity(artefact_1k
     dt = 1.0 / trial.rate_hz
     for s in trial.sensors.values():
         p = s.position_in_world_m
-        acc_fd = (p[2:] - 2 * p[1:-1] + p[:-2]) / dt**2
+        acc_fd = (p[2:] - 2 * p[1:-1] + p[:-2]) / dt**2  # mean acceleration over (t_{k-1}, t_{k+1}], weighted
         r = rotation_from_wxyz(s.world_from_sensor_quat_wxyz[1:-1])
         f_fd = r.inv().apply(acc_fd - np.array([0.0, 0.0, -GRAVITY_MPS2]))
-        err = np.abs(f_fd - s.acc_in_sensor_mps2[1:-1]).max(axis=1)
+        # Samples k and k+1 are the means over (t_{k-1}, t_k] and (t_k, t_{k+1}]: together centred on t_k.
+        f_pair = 0.5 * (s.acc_in_sensor_mps2[1:-1] + s.acc_in_sensor_mps2[2:])
+        err = np.abs(f_fd - f_pair).max(axis=1)
         # Minimum jerk starts with a jump in jerk: the central difference is O(dt) there, O(dt^2) elsewhere.
         t = trial.time_s[1:-1]
         edges = np.array([e for tr in trial.motion.transitions for e in (tr.start_s, tr.end_s)])
