@@ -13,7 +13,10 @@ Kagstrom, Shiriaev & Varga 2007, "Periodic Riccati differential equations: an ov
    ``P_k = Y_k X_k^-1``. The stabilising solution is exactly the one whose graph is that subspace.
 4. ``P`` at the fine nodes by the Riccati flow backward (the stable direction) from each ``P_{k+1}`` across
    its own sub-interval only.
-5. Every step bisected until two grids agree to ``tol`` (Richardson); otherwise :class:`RiccatiNotConverged`.
+5. Error control (see :func:`solve_periodic_riccati`): the grid graded by local step doubling (every step's
+   local error from its halves; only the steps that need it are split, into ``s_j ~ e_j^(1/7)`` parts, every
+   other step's transition and coefficient samples reused), certified by Richardson over a bisection of
+   every step with the asymptotic regime confirmed; otherwise :class:`RiccatiNotConverged`.
 
 :func:`plain_backward_sweep` is the textbook baseline: eq. 4.75 backward, period after period, from
 ``P(T) = 0`` with an adaptive Runge-Kutta method until ``P(0)`` stops changing. When ``Q`` does not see an
@@ -135,11 +138,15 @@ class _Shot:
     starts: np.ndarray
     mu: np.ndarray
     x_cond: float
+    phi: np.ndarray
 
 
-def _shoot(problem: PeriodicLQRProblem, t: np.ndarray, condition_limit: float, d: np.ndarray) -> _Shot:
+def _shoot(problem: PeriodicLQRProblem, t: np.ndarray, condition_limit: float, d: np.ndarray,
+           phi: np.ndarray | None = None) -> _Shot:
+    """Multiple shooting on the grid ``t``; ``phi`` the step transitions if already known (else computed)."""
     n = problem.n_states
-    phi = step_transitions(problem, t[:-1], np.diff(t))
+    if phi is None:
+        phi = step_transitions(problem, t[:-1], np.diff(t))
     starts, blocks = _group(phi, condition_limit, d)
     balanced = blocks * d[None, None, :] / d[None, :, None]  # D^-1 F D, exact (powers of 2)
     try:
@@ -169,12 +176,108 @@ def _shoot(problem: PeriodicLQRProblem, t: np.ndarray, condition_limit: float, d
     psi = symplectic_inverse(phi)
     anchors = {int(s): pk[i] for i, s in enumerate(starts)}
     p = backward_sweep(psi, pk[0], anchors)
-    return _Shot(t, p, psi, starts, sub.stable_multipliers, float(conds.max()))
+    return _Shot(t, p, psi, starts, sub.stable_multipliers, float(conds.max()), phi)
 
 
 def _rel_diff(fine: np.ndarray, coarse: np.ndarray) -> float:
     scale = np.linalg.norm(fine, axis=(1, 2)).max()
     return float(np.linalg.norm(fine[::2] - coarse, axis=(1, 2)).max() / max(scale, 1e-300))
+
+
+def _rel_diff_at(fine: np.ndarray, coarse: np.ndarray, index: np.ndarray) -> float:
+    """Max relative difference of two solutions at the coarse nodes (``index``: their positions in the fine grid)."""
+    scale = np.linalg.norm(fine, axis=(1, 2)).max()
+    return float(np.linalg.norm(fine[index] - coarse, axis=(1, 2)).max() / max(scale, 1e-300))
+
+
+@dataclass
+class _Grid:
+    """A grid with its step transitions and per-step local error indicators (relative, one step)."""
+
+    t: np.ndarray
+    phi: np.ndarray
+    local: np.ndarray
+
+
+_ORDER = 6
+"""Order of the Magnus step: local error ``c h^7``; a step split into ``s`` parts has ``s^-6`` of it."""
+_RATE = _ORDER + 1
+"""Each of ``s`` parts of a split step is given ``s^-7`` of its parent's local error (together ``s^-6``)."""
+_FLOOR = 1e-13
+"""Differences below this (relative) are rounding: a refinement that changes nothing above it confirms."""
+
+
+def _split_steps(problem: PeriodicLQRProblem, grid: _Grid, counts: np.ndarray,
+                 d: np.ndarray) -> tuple[_Grid, np.ndarray, np.ndarray]:
+    """Split step ``j`` of ``grid`` into ``counts[j]`` equal parts; only the new parts sample the coefficients.
+
+    Returns the refined grid, the positions of the old nodes in it, and the measured local errors of the
+    split (parent) steps, ``e = defect / (1 - s^-6)`` from ``Phi_parent`` against the product of its parts;
+    the parts' indicators are ``e / s^7`` each, every other step keeps its indicator and its transition.
+    """
+    t, phi = grid.t, grid.phi
+    counts = np.asarray(counts, dtype=int)
+    idx = np.flatnonzero(counts > 1)
+    s_idx = counts[idx]
+    frac = np.concatenate([np.arange(k) / k for k in s_idx]) if idx.size else np.zeros(0)
+    owner = np.repeat(idx, s_idx)
+    h_part = np.diff(t)[owner] / np.repeat(s_idx, s_idx)
+    starts = t[owner] + frac * np.diff(t)[owner]
+    parts = step_transitions(problem, starts, h_part) if idx.size else np.zeros((0, *phi.shape[1:]))
+    first = np.concatenate([[0], np.cumsum(counts)[:-1]])  # new index of each old step's first part
+    new_m = int(counts.sum())
+    new_t = np.empty(new_m + 1)
+    new_phi = np.empty((new_m, *phi.shape[1:]))
+    new_local = np.empty(new_m)
+    keep = counts == 1
+    new_t[first[keep]] = t[:-1][keep]
+    new_phi[first[keep]] = phi[keep]
+    new_local[first[keep]] = grid.local[keep]
+    pos = np.repeat(first[idx], s_idx) + np.concatenate([np.arange(k) for k in s_idx]) if idx.size else np.zeros(0, int)
+    new_t[pos] = starts
+    new_phi[pos] = parts
+    new_t[-1] = t[-1]
+    err_parent = np.empty(idx.size)
+    scale = d[None, :] / d[:, None]
+    off = 0
+    for i, (j, k) in enumerate(zip(idx, s_idx, strict=True)):
+        prod = parts[off]
+        for q in range(1, k):
+            prod = parts[off + q] @ prod
+        off += k
+        err_parent[i] = (np.linalg.norm((phi[j] - prod) * scale) / max(np.linalg.norm(phi[j] * scale), 1e-300)
+                         / (1.0 - float(k) ** -_ORDER))
+    new_local[pos] = np.repeat(err_parent / s_idx.astype(float) ** _RATE, s_idx)
+    node_index = np.concatenate([first, [new_m]])
+    return _Grid(new_t, new_phi, new_local), node_index, err_parent
+
+
+def _choose(local: np.ndarray, kappa: float, target: float, max_split: int = 8) -> np.ndarray:
+    """Parts per step ``s_j = ceil(lam e_j^(1/7))`` (the optimal grading for order 6), ``lam`` the smallest
+    with the predicted ``kappa sum(e_j / s_j^6) <= target``; at least one step is split."""
+    e = np.maximum(local, 0.0)
+
+    def counts(lam: float) -> np.ndarray:
+        return np.clip(np.ceil(lam * e ** (1.0 / (_ORDER + 1)) - 1e-12), 1, max_split).astype(int)
+
+    def predicted(c: np.ndarray) -> float:
+        return kappa * float(np.sum(e / c.astype(float) ** (_RATE - 1)))
+
+    lo, hi = 0.0, 1.0
+    for _ in range(200):  # 2^200 splits every step with e > 0 into max_split parts
+        if predicted(counts(hi)) <= target:
+            break
+        hi *= 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if predicted(counts(mid)) > target:
+            lo = mid
+        else:
+            hi = mid
+    c = counts(hi)
+    if c.max() == 1:
+        c[int(np.argmax(e))] = 2
+    return c
 
 
 def solve_periodic_riccati(
@@ -187,11 +290,23 @@ def solve_periodic_riccati(
 ) -> PeriodicRiccatiSolution:
     """The stabilising periodic solution of eqs. 4.74-4.75 by multiple shooting (see the module docstring).
 
+    Error control: a grid graded by local step doubling, certified by global Richardson over a bisection.
+
+    1. ``G0`` (``n_steps``, or a quarter of the ``||D^-1 H D||``-equidistributing count, at least 16) and its
+       bisection ``G1``: the difference ``D = max ||P_G1 - P_G0|| / max ||P||`` (at the ``G0`` nodes) and every
+       ``G0`` step's local error ``e_j`` from its two halves. ``err(G1) = D / 15`` (regime not confirmed).
+    2. While the estimate exceeds ``tol``: ``kappa = D / sum(e_j (63/64))`` (global error per unit of summed
+       local error) predicts ``err(G) = kappa sum(e_j / 2^7)``; if that exceeds ``16 tol`` the steps that need
+       it are split into ``s_j = ceil(lam e_j^(1/7))`` parts (at most 8, ``lam`` the smallest predicting
+       ``16 tol``; every other step's transition and coefficient samples are reused). Then every step of that
+       grid is bisected: ``err = D / 63`` if the measured ``D`` is within a factor 4 of the model's prediction
+       (the asymptotic regime confirmed; or both below rounding), else ``D / 15``.
+
     Args:
         problem: The periodic LQR problem (A, B, Q, R, period).
-        tol: Target max relative error of ``P`` on the grid (Richardson estimate of two step sizes).
-        n_steps: Initial number of steps per period; None: ``int ||D^-1 H D|| dt / 0.5`` (at least 16), the
-            grid equidistributing ``h ||D^-1 H D||`` (``D`` a balancing scaling).
+        tol: Target max relative error of ``P`` on the grid.
+        n_steps: Initial number of steps per period; None: a quarter of ``int ||D^-1 H D|| dt / 0.5`` (>= 16),
+            the grid equidistributing ``h ||D^-1 H D||`` (``D`` a balancing scaling).
         max_steps: Refinement stops here with :class:`RiccatiNotConverged`.
         condition_limit: Max norm of a sub-interval transition (sets the number of shooting intervals).
 
@@ -203,22 +318,44 @@ def solve_periodic_riccati(
             circle, or an unstable open-loop mode not controllable (singular ``X_k``).
         RiccatiNotConverged: ``tol`` not reached with ``max_steps`` steps.
     """
-    d, grid = _balancing(problem, 0.0, problem.period, n_steps)
-    coarse = _shoot(problem, grid, condition_limit, d)
-    diffs: list[float] = []
-    while True:
-        fine = _shoot(problem, _bisect(coarse.t), condition_limit, d)
-        diffs.append(_rel_diff(fine.p, coarse.p))
-        err = _estimate(diffs)
-        m = fine.t.size - 1
-        if err <= tol:
+    d, grid0 = _balancing(problem, 0.0, problem.period, n_steps)
+    if n_steps is None:
+        m0 = max(16, (grid0.size - 1) // 4)
+        grid0 = np.interp(np.linspace(0.0, 1.0, m0 + 1), np.linspace(0.0, 1.0, grid0.size), grid0)
+    t0 = grid0
+    phi0 = step_transitions(problem, t0[:-1], np.diff(t0))
+    coarse = _shoot(problem, t0, condition_limit, d, phi0)
+    g, index, e_meas = _split_steps(problem, _Grid(t0, phi0, np.zeros(t0.size - 1)), np.full(t0.size - 1, 2), d)
+    fine = _shoot(problem, g.t, condition_limit, d, g.phi)
+    diff = _rel_diff_at(fine.p, coarse.p, index)
+    diffs = [diff]
+    err = diff / 15.0  # one difference: the asymptotic regime is not confirmed yet
+    while err > tol:
+        # kappa: global error per unit of summed local error, calibrated on the last bisection
+        kappa = diff / max(float(e_meas.sum()) * (1.0 - 2.0**-_ORDER), 1e-300)
+        if kappa * float(g.local.sum()) > 16.0 * tol:  # grade: split the steps that need it, reuse the others
+            counts = _choose(g.local, kappa, 16.0 * tol)
+            if 2 * int(counts.sum()) > max_steps:
+                break
+            g = _split_steps(problem, g, counts, d)[0]
+            fine = _shoot(problem, g.t, condition_limit, d, g.phi)
+        if 2 * (g.t.size - 1) > max_steps:
             break
-        if 2 * m > max_steps:
-            raise RiccatiNotConverged(
-                f"periodic Riccati: estimated relative error {err:.3g} > tol {tol:.3g} with {m} steps "
-                f"per period (max_steps {max_steps}); raise max_steps or check that A(t), B(t) are smooth",
-                differences=diffs)
+        predicted = kappa * float(g.local.sum()) * (1.0 - 2.0**-_ORDER)  # err(G) - err(bisect(G)), the model's
         coarse = fine
+        g, index, e_meas = _split_steps(problem, g, np.full(g.t.size - 1, 2), d)  # certify: bisect every step
+        fine = _shoot(problem, g.t, condition_limit, d, g.phi)
+        diff = _rel_diff_at(fine.p, coarse.p, index)
+        diffs.append(diff)
+        floor = max(1e-3 * tol, _FLOOR)
+        confirmed = 0.25 <= diff / max(predicted, 1e-300) <= 4.0 or (diff <= floor and predicted <= floor)
+        err = diff / (63.0 if confirmed else 15.0)  # Richardson for order 6 over a bisection of every step
+    if err > tol:
+        raise RiccatiNotConverged(
+            f"periodic Riccati: estimated relative error {err:.3g} > tol {tol:.3g} with {g.t.size - 1} steps "
+            f"per period (max_steps {max_steps}); raise max_steps or check that A(t), B(t) are smooth",
+            differences=diffs)
+    m = g.t.size - 1
     sol = PeriodicRiccatiSolution(
         problem=problem, t_nodes=fine.t, P_nodes=fine.p, integration_error=err, tol=tol,
         grid_index=fine.starts, step_maps=fine.psi, hamiltonian_multipliers=fine.mu, x_condition=fine.x_cond)

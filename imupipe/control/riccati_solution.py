@@ -77,7 +77,9 @@ class RiccatiTrajectory:
         problem: The LQR problem solved.
         t_nodes: Fine grid ``(M + 1,)`` in [s], increasing.
         P_nodes: ``P`` at the nodes, ``(M + 1, n, n)``, symmetric.
-        integration_error: Estimated max relative error of ``P_nodes`` (Richardson, two step sizes).
+        integration_error: Estimated max relative error of ``P_nodes`` (periodic: local step doubling calibrated
+            by two nested grids, :func:`imupipe.control.solve_periodic_riccati`; finite horizon: Richardson,
+            two step sizes).
         tol: The requested relative accuracy.
     """
 
@@ -204,11 +206,17 @@ class PeriodicRiccatiSolution(RiccatiTrajectory):
         """Multipliers of ``x' = (A + B K(t)) x`` (eq. 4.69), integrated afresh with ``K`` from the dense output.
 
         Args:
-            n_steps: Uniform steps of that integration; None: the solution's own grid (Gauss nodes between).
+            n_steps: Uniform steps of that integration; None: the solution's own grid with every step bisected
+                (Gauss nodes between), so the check's own integration error is ``2^-6`` of the solver's.
         """
         assert isinstance(self.problem, PeriodicLQRProblem)
-        grid = n_steps if n_steps is not None else self.t_nodes
-        return closed_loop_multipliers(self.problem, self.P, grid, self.grid_index if n_steps is None else None)
+        if n_steps is not None:
+            return closed_loop_multipliers(self.problem, self.P, n_steps, None)
+        t = self.t_nodes
+        grid = np.empty(2 * t.size - 1)
+        grid[::2] = t
+        grid[1::2] = 0.5 * (t[1:] + t[:-1])
+        return closed_loop_multipliers(self.problem, self.P, grid, 2 * np.asarray(self.grid_index))
 
     def open_loop_multipliers(self) -> np.ndarray:
         """Characteristic multipliers of ``x' = A(t) x`` on the solution's grid."""

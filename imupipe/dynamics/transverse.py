@@ -97,6 +97,65 @@ class TransverseSystem:
         b[m + 1 :] = np.eye(m)
         return a, b
 
+    def matrices_batch(self, t_s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(A(t), B(t))`` at every time of ``t_s`` (K,): shapes (K, 2n-1, 2n-1) and (K, 2n-1, n-1).
+
+        The same quantities as :meth:`matrices` (eq. 4.61-4.64), evaluated in one pass: the orbit's dense
+        output and ``Phi, Phi', Phi''`` are vectorised over the batch and each time costs one ``crba``, one
+        ``rnea``, one gravity and one ``computeRNEADerivatives`` call (the scalar path evaluates ``alpha``,
+        ``beta``, ``gamma`` twice). The last batch is cached, so ``A`` then ``B`` of one batch
+        (:meth:`batch_coefficients`) cost one evaluation.
+        """
+        import pinocchio as pin
+
+        ts = np.asarray(t_s, dtype=float).ravel()
+        cache = self._last
+        if len(cache) == 4 and cache[3] is not None and cache[3].shape == ts.shape and np.array_equal(cache[3], ts):
+            return cache[1].copy(), cache[2].copy()
+        orbit, vhc, model = self.orbit, self.vhc, self.model
+        m, p, others = self.n_inputs, model.passive_index, list(vhc.other_indices)
+        tw = np.mod(ts, orbit.period_s) if orbit.kind == "periodic" else np.clip(ts, 0.0, orbit.period_s)
+        x = np.asarray(orbit._dense(tw)).reshape(2, -1)
+        th, thd = x[0], x[1]
+        coef = vhc._derivatives  # type: ignore[attr-defined]
+        phis = []
+        for d in range(3):
+            c = coef[d]
+            phis.append(np.vander(th, c.shape[1], increasing=True) @ c.T)  # (K, n)
+        phi, dphi, ddphi = phis
+        pm, data = model.pin_model, model._data  # type: ignore[attr-defined]
+        k_n = ts.size
+        alpha, beta = np.empty(k_n), np.empty(k_n)
+        g_y, g_yd, g_v = np.empty((k_n, m)), np.empty((k_n, m)), np.empty((k_n, m))
+        for i in range(k_n):
+            q, dq, ddq = phi[i], dphi[i], ddphi[i]
+            gravity = float(pin.computeGeneralizedGravity(pm, data, q)[p])
+            mm = np.array(pin.crba(pm, data, q))
+            mrow = np.concatenate([mm[:p, p], mm[p, p:]])  # row p of the symmetric M (upper triangle stored)
+            a_i = float(mrow @ dq)
+            b_i = float(pin.rnea(pm, data, q, dq, ddq)[p]) - gravity
+            thdd = -(b_i * thd[i] ** 2 + gravity) / a_i if a_i != 0.0 else float("inf")
+            dtq, dtv, mass = pin.computeRNEADerivatives(pm, data, q, dq * thd[i], dq * thdd + ddq * thd[i] ** 2)
+            dtq, dtv, mass = np.asarray(dtq), np.asarray(dtv), np.asarray(mass)
+            mrow = np.concatenate([mass[:p, p], mass[p, p:]])
+            alpha[i], beta[i] = a_i, b_i
+            g_y[i], g_yd[i], g_v[i] = -dtq[p, others], -dtv[p, others], -mrow[others]
+        k = 2.0 * thd / alpha
+        a = np.zeros((k_n, 2 * m + 1, 2 * m + 1))
+        a[:, 0, 0] = -k * beta
+        a[:, 0, 1 : m + 1] = k[:, None] * g_y
+        a[:, 0, m + 1 :] = k[:, None] * g_yd
+        a[:, 1 : m + 1, m + 1 :] = np.eye(m)
+        b = np.zeros((k_n, 2 * m + 1, m))
+        b[:, 0] = k[:, None] * g_v
+        b[:, m + 1 :] = np.eye(m)
+        cache[:] = [None, a, b, ts.copy()]
+        return a.copy(), b.copy()
+
+    def batch_coefficients(self) -> tuple[Callable[[np.ndarray], np.ndarray], Callable[[np.ndarray], np.ndarray]]:
+        """Vectorised ``(A, B)``: callables ``t (K,) -> (K, ., .)`` for ``LQRProblem(..., vectorised=True)``."""
+        return (lambda ts: self.matrices_batch(ts)[0]), (lambda ts: self.matrices_batch(ts)[1])
+
     def A(self, t: float) -> np.ndarray:
         return self.matrices(t)[0]
 

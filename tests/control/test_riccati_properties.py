@@ -88,3 +88,39 @@ def test_backward_sweep_misses_the_undetected_unstable_mode():
     sol = solve_periodic_riccati(problem)
     assert np.abs(sol.closed_loop_multipliers()).max() < 1.0 and sol.P(0.0)[0, 0] > 0.5
     assert sol.residual() <= 1e-9
+
+
+@pytest.mark.parametrize("tol", [1e-6, 1e-8, 1e-10, 1e-12])
+def test_integration_error_estimate_bounds_the_true_error(tol):
+    """The graded grid meets tol and its Richardson estimate is right to a factor 2, against a converged
+    reference (checked against a fixed, much finer uniform 4096-step grid)."""
+    import imupipe.control.riccati as riccati
+
+    problem = _random_periodic(11, 3, 1)
+    d, _ = riccati._balancing(problem, 0.0, problem.period, 4096)
+    ref = riccati._shoot(problem, np.linspace(0.0, problem.period, 4097), 1e3, d)
+    ref_sol = solve_periodic_riccati(problem, tol=1e-13)
+    sol = solve_periodic_riccati(problem, tol=tol)
+    scale = np.abs(ref.p).max()
+    assert np.abs(ref_sol.P(ref.t[::64]) - ref.p[::64]).max() <= 1e-12 * scale  # the reference is converged
+    true = np.abs(sol.P_nodes - ref_sol.P(sol.t_nodes)).max() / scale
+    assert true <= tol and sol.integration_error <= tol
+    assert true <= 2.0 * sol.integration_error + 1e-14
+
+
+def test_refinement_samples_only_the_split_steps():
+    """Every step's transition is computed once and reused: a time is sampled twice only when it is the middle
+    Gauss node of both a step and the middle part of its split into an odd number of parts."""
+    problem = _random_periodic(5, 2, 1)
+    seen = []
+
+    def a(ts):
+        seen.append(np.asarray(ts, dtype=float).copy())
+        return problem.A(ts)
+
+    counted = PeriodicLQRProblem(a, problem.B, problem.Q, problem.R, period=problem.period, vectorised=True)
+    sol = solve_periodic_riccati(counted, tol=1e-11)
+    times = np.concatenate([t for t in seen if t.size > 1])  # single times: shape probes (n_states)
+    assert np.unique(times).size >= 0.95 * times.size
+    assert times.size < 3 * (sol.t_nodes.size - 1) * 2  # below a uniform bisection sequence ending there
+    assert sol.is_converged and sol.residual() <= 1e-9
