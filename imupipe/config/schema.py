@@ -1,0 +1,280 @@
+"""The one config schema: a frozen, validated pydantic v2 model per stage, unknown keys rejected.
+
+Every field carries a description that states its unit in brackets (``[Hz]``, ``[rad]``, ``[-]`` for
+dimensionless numbers and names), what ``None``/zero means where it is allowed, and a typical value in
+``examples``. ``tests/pipeline/test_config_documented.py`` enforces this, and that every field is read somewhere in
+the package. Relative paths are resolved against the folder of the config file that names them.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from imupipe.config._base import _Section
+from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
+
+__all__ = [
+    "AnglesConfig",
+    "Config",
+    "ControlConfig",
+    "FusionConfig",
+    "HumanConfig",
+    "InputConfig",
+    "ModelConfig",
+    "MotionConfig",
+    "ReportConfig",
+    "SimulationConfig",
+    "VhcConfig",
+    "VizConfig",
+]
+
+
+class MotionConfig(_Section):
+    """Phases (stand-to-sit, sit-to-stand) and the motion generator theta (``imupipe.motion``)."""
+
+    generator: str = Field(
+        default="auto",
+        description="[-] Coordinate used as motion generator theta (e.g. `thigh`, `knee`); `auto`: the candidate "
+        "whose constraint fit of the others is best among the monotonic ones.",
+        examples=["auto"],
+    )
+    low_floor_rad_s: float = Field(
+        default=0.05,
+        gt=0,
+        description="[rad/s] Lower bound of the rest/motion hysteresis low threshold.",
+        examples=[0.05],
+    )
+    high_floor_rad_s: float = Field(
+        default=0.3, gt=0, description="[rad/s] Lower bound of the motion-core threshold.", examples=[0.3]
+    )
+    min_rest_s: float = Field(
+        default=0.3,
+        gt=0,
+        description="[s] Shortest rest; shorter pauses belong to the motion around them.",
+        examples=[0.3],
+    )
+    min_transition_s: float = Field(default=0.3, gt=0, description="[s] Shortest transition.", examples=[0.3])
+    reversal_k: float = Field(
+        default=4.0,
+        gt=0,
+        description="[-] A reversal of theta smaller than this many sigma of the angle difference is noise.",
+        examples=[4.0],
+    )
+    min_snr: float = Field(
+        default=10.0,
+        gt=0,
+        description="[-] Smallest range / uncertainty of a motion generator.",
+        examples=[10.0],
+    )
+
+
+class VhcConfig(_Section):
+    """Virtual holonomic constraints q_j = Phi_j(theta), polynomial per phase and pooled (``imupipe.vhc``)."""
+
+    degree: int = Field(
+        default=3, ge=1, le=9, description="[-] Polynomial degree of each constraint.", examples=[3]
+    )
+    constrain_rest_poses: bool = Field(
+        default=False,
+        description="[-] Force each fit through the rest poses before and after the phase.",
+        examples=[False],
+    )
+    rest_window_s: float = Field(
+        default=0.3,
+        gt=0,
+        description="[s] Length of the rest windows whose medians give those poses.",
+        examples=[0.3],
+    )
+
+
+class HumanConfig(_Section):
+    """Anthropometry of the built-in human4 model."""
+
+    height_m: float = Field(default=1.75, gt=0, description="[m] Body height.", examples=[1.75])
+    mass_kg: float = Field(default=75.0, gt=0, description="[kg] Body mass.", examples=[75.0])
+    preset: Literal["seed004"] | None = Field(
+        default=None,
+        description="[-] Segment table: None: de Leva (1996) scaled to height and mass; `seed004`: seed 004 "
+        "Table 5.3 scaled.",
+        examples=["seed004"],
+    )
+
+
+class ModelConfig(_Section):
+    """The planar model the controller is synthesised for."""
+
+    builtin: Literal["human4"] = Field(
+        default="human4",
+        description="[-] Built-in model, used when `urdf` is not set.",
+        examples=["human4"],
+    )
+    urdf: str | None = Field(
+        default=None,
+        description="[-] Planar serial-chain URDF, relative to the config file (takes precedence over `builtin`); "
+        "None: use `builtin`.",
+        examples=["model.urdf"],
+    )
+    passive_joint: str = Field(
+        default="ankle",
+        description="[-] The one unactuated joint (underactuation degree one).",
+        examples=["ankle"],
+    )
+    human: HumanConfig = Field(
+        default=HumanConfig(),
+        description="[-] Anthropometry of `human4`.",
+        examples=[{"height_m": 1.75}],
+    )
+
+
+class ControlConfig(_Section):
+    """Reduced dynamics, orbit, transverse linearisation and the (periodic or finite-horizon) Riccati LQR."""
+
+    enabled: bool = Field(
+        default=True,
+        description="[-] Run the control and simulation stages (false: stop the science at the model).",
+        examples=[True],
+    )
+    phase: Literal["stand_to_sit", "sit_to_stand"] = Field(
+        default="sit_to_stand",
+        description="[-] Which pooled VHC (one per kind of transition) the controller is synthesised for.",
+        examples=["sit_to_stand"],
+    )
+    theta0_rad: float | None = Field(
+        default=None,
+        description="[rad] Initial theta of the reduced dynamics; None: the start of the pooled phase's theta "
+        "range.",
+        examples=[-1.2],
+    )
+    thetadot0_rad_s: float = Field(
+        default=0.0, description="[rad/s] Initial theta rate; 0: start at rest.", examples=[0.5]
+    )
+    stop_at_rest: bool = Field(
+        default=False,
+        description="[-] End the motion where theta_dot returns to 0 (a rest-to-rest motion).",
+        examples=[True],
+    )
+    Q: list[float] = Field(
+        default_factory=list,
+        description="[-] Diagonal weight on x_perp = [I, y..., ydot...] (2n-1 entries); empty: identity.",
+        examples=[[1.0, 1.0, 1.0]],
+    )
+    R: list[float] = Field(
+        default_factory=list,
+        description="[-] Diagonal weight on v (n-1 entries); empty: identity.",
+        examples=[[1.0]],
+    )
+    n_grid: int = Field(
+        default=401,
+        ge=16,
+        description="[samples] Points of the orbit and K(t) tables over one period or horizon.",
+        examples=[401],
+    )
+    torque_limit_nm: float | None = Field(
+        default=None,
+        gt=0,
+        description="[N m] Torque saturation per actuated joint; None: unlimited.",
+        examples=[150.0],
+    )
+    riccati_tol: float = Field(
+        default=1e-8,
+        gt=0,
+        lt=1,
+        description="[-] Relative accuracy of the Riccati solution P(t).",
+        examples=[1e-8],
+    )
+
+
+class SimulationConfig(_Section):
+    """Closed-loop nonlinear simulation from a perturbed initial state (``imupipe.simulation``)."""
+
+    periods: int = Field(
+        default=10,
+        ge=1,
+        description="[-] Periods simulated (or horizons, for a finite motion).",
+        examples=[10],
+    )
+    perturbation_rad: float = Field(
+        default=0.02,
+        ge=0,
+        description="[rad] Initial offset of every joint from the orbit; 0: start on it.",
+        examples=[0.02],
+    )
+    mass_mismatch: float = Field(
+        default=0.0,
+        ge=-0.9,
+        le=0.9,
+        description="[-] Relative error of every segment mass in the simulated plant; 0: exact model.",
+        examples=[0.2],
+    )
+    mode: Literal["sampled", "continuous"] = Field(
+        default="sampled",
+        description="[-] `sampled`: the controller runs at `control_rate_hz` with a held output (an exoskeleton's "
+        "loop); `continuous`: the law is evaluated wherever the integrator needs it (can be very slow).",
+        examples=["sampled"],
+    )
+    control_rate_hz: float = Field(
+        default=1000.0,
+        gt=0,
+        description="[Hz] Controller sampling rate of the simulated loop.",
+        examples=[1000.0],
+    )
+    seed: int = Field(
+        default=0,
+        ge=0,
+        description="[-] Seed of the random perturbation and sensor noise (0 is a seed like any other).",
+        examples=[0],
+    )
+
+
+class VizConfig(_Section):
+    """The rerun recording."""
+
+    enabled: bool = Field(
+        default=True, description="[-] Write `run.rrd` with the default blueprint.", examples=[True]
+    )
+    raw_max_rate_hz: float | None = Field(
+        default=None,
+        gt=0,
+        description="[Hz] Decimate raw signals to at most this rate in the recording; None: log every sample.",
+        examples=[50.0],
+    )
+
+
+class ReportConfig(_Section):
+    """The human-readable report."""
+
+    enabled: bool = Field(
+        default=True, description="[-] Write `report.md` with PNG figures.", examples=[True]
+    )
+    dpi: int = Field(
+        default=100,
+        ge=30,
+        le=600,
+        description="[dots/inch] Resolution of the report figures.",
+        examples=[100],
+    )
+
+
+class Config(_Section):
+    """A whole run: one section per stage (see `imupipe config init` for the documented template)."""
+
+    input: InputConfig = Field(default=InputConfig(), description="[-] The recording.", examples=[{}])
+    fusion: FusionConfig = Field(default=FusionConfig(), description="[-] Orientation filter.", examples=[{}])
+    calibration: AnglesConfig = Field(
+        default=AnglesConfig(),
+        description="[-] Static pose, sensor-to-segment calibration, angle smoother.",
+        examples=[{}],
+    )
+    motion: MotionConfig = Field(
+        default=MotionConfig(), description="[-] Phases and generator.", examples=[{}]
+    )
+    vhc: VhcConfig = Field(default=VhcConfig(), description="[-] Constraint fits.", examples=[{}])
+    model: ModelConfig = Field(default=ModelConfig(), description="[-] Planar model.", examples=[{}])
+    control: ControlConfig = Field(default=ControlConfig(), description="[-] Riccati LQR.", examples=[{}])
+    simulation: SimulationConfig = Field(
+        default=SimulationConfig(), description="[-] Closed-loop simulation.", examples=[{}]
+    )
+    viz: VizConfig = Field(default=VizConfig(), description="[-] rerun recording.", examples=[{}])
+    report: ReportConfig = Field(default=ReportConfig(), description="[-] Report.", examples=[{}])

@@ -1,0 +1,67 @@
+"""Stage 1, ingest: read the exports, synchronise the sensors by packet counter, report what was found."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from imupipe.config import Config
+from imupipe.errors import ConfigError
+from imupipe.pipeline.base import Stage, StageResult, files_of
+
+
+def input_files(cfg: Config) -> list[Path]:
+    """Every file the recording stands for (hashed for the cache key and the provenance)."""
+    paths = cfg.input.path if isinstance(cfg.input.path, list) else [cfg.input.path]
+    out: list[Path] = []
+    for p in paths:
+        if p:
+            out += files_of(p)
+    if cfg.input.mapping_xml:
+        out += files_of(cfg.input.mapping_xml)
+    return out
+
+
+def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
+    from imupipe.io.trial import read_trial, summarise
+
+    src = cfg.input.path
+    if not src:
+        raise ConfigError(
+            "config: key 'input.path' is required (a folder of exports, a list of files or an .mvnx)"
+        )
+    source = [Path(p) for p in src] if isinstance(src, list) else Path(src)
+    trial = read_trial(
+        source,
+        rate_hz=cfg.input.rate_hz,
+        sensors=dict(cfg.input.sensors) or None,
+        mapping_xml=cfg.input.mapping_xml,
+        max_interp_gap=cfg.input.max_interp_gap,
+    )
+    summary = dict(summarise(trial))
+    summary["headline"] = {
+        "sensors": len(trial.sensors),
+        "rate_hz": trial.rate_hz,
+        "samples": trial.n_samples,
+        "dropped_packets": sum(r.dropped_packets for r in trial.reports),
+    }
+    return StageResult(artifact=trial, summary=summary)
+
+
+def log(rec: Any, trial: Any, cfg: Config) -> None:
+    from imupipe.viz.log import log_raw
+
+    log_raw(rec, trial, max_rate_hz=cfg.viz.raw_max_rate_hz)
+
+
+STAGE = Stage(
+    name="ingest",
+    description="Read the Xsens exports and synchronise the sensors by packet counter",
+    version=1,
+    sections=("input",),
+    needs=(),
+    library=(("imupipe.io.trial", "read_trial"), ("imupipe.io.trial", "summarise")),
+    run=run,
+    log=log,
+    input_files=input_files,
+)

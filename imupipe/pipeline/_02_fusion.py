@@ -1,0 +1,54 @@
+"""Stage 2, fusion: each sensor's orientation (error-state Kalman filter + RTS smoother) -> orientations.sto."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from imupipe.config import Config
+from imupipe.pipeline.base import Stage, StageResult, plain
+from imupipe.pipeline.params import params_from
+
+OUTPUT = "orientations.sto"
+
+
+def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
+    from imupipe.fusion import fuse_trial
+    from imupipe.fusion.params import FusionParams
+    from imupipe.io.opensense import write_orientations_sto
+
+    trial = inputs["ingest"]
+    fusion = fuse_trial(trial, params_from(cfg.fusion, FusionParams))
+    quats = {f"{dev}_imu": s.world_from_sensor_quat_wxyz for dev, s in fusion.sensors.items()}
+    write_orientations_sto(out_dir / OUTPUT, fusion.time_s, quats, trial.rate_hz)
+    stats = {dev: plain(getattr(s, "stats", {})) for dev, s in fusion.sensors.items()}
+    acc = [
+        s.get("acc_gated_fraction") for s in stats.values() if isinstance(s.get("acc_gated_fraction"), float)
+    ]
+    mag = [
+        s.get("mag_gated_fraction") for s in stats.values() if isinstance(s.get("mag_gated_fraction"), float)
+    ]
+    headline = {"sensors": len(stats), "mode": cfg.fusion.mode}
+    if acc:
+        headline["max_acc_gated_fraction"] = max(acc)
+    if mag:
+        headline["max_mag_gated_fraction"] = max(mag)
+    return StageResult(artifact=fusion, summary={"sensors": stats, "headline": headline}, outputs=(OUTPUT,))
+
+
+def log(rec: Any, fusion: Any, cfg: Config) -> None:
+    from imupipe.viz.log import log_fusion
+
+    log_fusion(rec, fusion)
+
+
+STAGE = Stage(
+    name="fusion",
+    description="Fuse acc/gyr/mag into each sensor's orientation (Kalman filter + RTS smoother)",
+    version=1,
+    sections=("fusion",),
+    needs=("ingest",),
+    library=(("imupipe.fusion", "fuse_trial"), ("imupipe.io.opensense", "write_orientations_sto")),
+    run=run,
+    log=log,
+)

@@ -1,0 +1,136 @@
+"""The control chain: model + VHC + initial condition + weights -> orbit, controller, closed loop.
+
+Used by the ``control`` and ``simulation`` stages (VHC fitted from data) and by ``imupipe control SPEC.toml``
+(VHC given). It only sequences library calls (:mod:`imupipe.dynamics`, :mod:`imupipe.control`,
+:mod:`imupipe.simulation`) and turns their results into the contract's ``control.json`` / ``simulation.json``
+(no timings in them, so reruns are byte-identical).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+
+@dataclass(frozen=True, eq=False)
+class ControlArtifact:
+    """What the control stage hands on: the controller and its ``control.json`` document."""
+
+    controller: Any
+    doc: dict[str, Any]
+    solve_time_s: float
+
+
+def synthesise(
+    model: Any,
+    generator: str,
+    polynomials: Mapping[str, Sequence[float]],
+    *,
+    theta0: float,
+    thetadot0: float,
+    q_weights: Sequence[float],
+    r_weights: Sequence[float],
+    torque_limit_nm: float | None,
+    table_points: int,
+    stop_at_rest: bool = False,
+    riccati_tol: float = 1e-8,
+) -> ControlArtifact:
+    """Orbit of the reduced dynamics from ``(theta0, thetadot0)``, transverse linearisation, Riccati, controller.
+
+    Raises:
+        SingularityError: alpha(theta) = 0 on the way (no motion passes; the message says where).
+        ModelError / NotStabilisableError / RiccatiNotConverged: from the library, with their reasons.
+    """
+    from imupipe.control.controller import build_controller_problem, synthesise_controller
+    from imupipe.control.spec import control_document
+    from imupipe.dynamics.orbit import integrate_orbit
+    from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
+    from imupipe.dynamics.transverse import transverse_linearisation
+
+    vhc = VirtualConstraint.from_polynomials(model.joint_names, generator, polynomials)
+    reduced = reduced_dynamics(model, vhc)
+    orbit = integrate_orbit(reduced, theta0, thetadot0, stop_at_rest=stop_at_rest)
+    system = transverse_linearisation(model, vhc, orbit)
+    k, m = system.n_states, system.n_inputs
+    q = list(q_weights) or [1.0] * k
+    r = list(r_weights) or [1.0] * m
+    problem = build_controller_problem(
+        system, q, r, torque_limit_nm=torque_limit_nm, table_points=table_points, tol=riccati_tol
+    )
+    controller = synthesise_controller(problem)
+    doc = control_document(controller)
+    solve_time = float(doc.pop("riccati_solve_time_s", controller.riccati_solve_time_s))  # the one wall time
+    doc["riccati_tol"] = float(riccati_tol)
+    return ControlArtifact(controller=controller, doc=doc, solve_time_s=solve_time)
+
+
+def headline(doc: Mapping[str, Any]) -> dict[str, Any]:
+    mags = [abs(complex(*m)) for m in doc.get("closed_loop_multipliers", [])]
+    out = {
+        "generator": doc["generator"],
+        "kind": doc["kind"],
+        "period_s": doc["period_s"],
+        "residual": doc["riccati_residual"],
+    }
+    if mags:
+        out["max_closed_loop_multiplier"] = max(mags)
+    return out
+
+
+def simulate(
+    artifact: ControlArtifact,
+    *,
+    periods: int,
+    perturbation_rad: float,
+    mass_mismatch: float,
+    seed: int,
+    control_rate_hz: float,
+    mode: str = "sampled",
+    body_mass_kg: float | None = None,
+) -> tuple[Any, dict[str, Any]]:
+    """Closed loop of the full nonlinear model from the orbit's start offset by ``perturbation_rad`` on every
+    joint, the plant's masses scaled by ``1 + mass_mismatch``; returns the result and ``simulation.json``.
+    Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only)."""
+    from imupipe.simulation import SimulationOptions, joint_capacities_nm, scaled_plant, simulate_closed_loop
+
+    controller = artifact.controller
+    model = controller.system.model
+    n = model.n
+    offset = tuple([perturbation_rad] * n + [0.0] * n)
+    options = SimulationOptions(
+        mode=mode, periods=periods, control_rate_hz=control_rate_hz, initial_offset=offset, seed=seed
+    )
+    plant = scaled_plant(model, 1.0 + mass_mismatch) if mass_mismatch else None
+    capacity = joint_capacities_nm(
+        controller.actuated_joints, body_mass_kg=body_mass_kg, actuator_limit_nm=controller.torque_limit_nm
+    )
+    result = simulate_closed_loop(controller, options, plant=plant, capacity_nm=capacity)
+    doc = result.to_json()
+    doc.update({"perturbation_rad": perturbation_rad, "mass_mismatch": mass_mismatch, "seed": seed})
+    return result, doc
+
+
+def log_control(rec: Any, artifact: ControlArtifact) -> None:
+    from imupipe.viz.log import log_gains, log_orbit
+
+    c = artifact.controller
+    orbit = c.system.orbit
+    log_orbit(rec, orbit.theta, orbit.thetadot)
+    log_gains(rec, c.gain_table.t_s, c.gain_table.gains)
+
+
+def log_simulation_result(rec: Any, result: Any) -> None:
+    from imupipe.viz.log import log_simulation
+
+    torques = {j: result.u[:, i] for i, j in enumerate(result.actuated_joints)}
+    names = result_joint_names(result)
+    q = {name: result.q[:, i] for i, name in enumerate(names)}
+    log_simulation(rec, result.t_s, result.orbit_distance, torques, q)
+
+
+def result_joint_names(result: Any) -> tuple[str, ...]:
+    from imupipe.conventions import JOINTS
+
+    n = result.q.shape[1]
+    return JOINTS if n == len(JOINTS) else tuple(f"q{i}" for i in range(n))

@@ -1,0 +1,143 @@
+"""Report figures (matplotlib, Agg backend) drawn from the contract's result files, never from library objects."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from imupipe.conventions import JOINTS, SEGMENTS
+from imupipe.io.atomic import atomic_path
+
+_PHASE_COLORS = {"stand_to_sit": "#f4a582", "sit_to_stand": "#92c5de"}
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _save(fig: Any, path: Path, dpi: int) -> None:
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=dpi, format="png", metadata={"Software": None})
+    _plt().close(fig)
+
+
+def read_angles_csv(path: Path) -> dict[str, np.ndarray]:
+    """``angles.csv`` -> column name -> (N,) array (empty cells are NaN)."""
+    with open(path, encoding="utf-8") as fh:
+        header = fh.readline().strip().split(",")
+    data = np.genfromtxt(path, delimiter=",", skip_header=1, dtype=float)
+    data = data.reshape(-1, len(header))
+    return {name: data[:, i] for i, name in enumerate(header)}
+
+
+def plot_angles(
+    angles: Mapping[str, np.ndarray], phases: Sequence[Mapping[str, Any]], path: Path, dpi: int
+) -> None:
+    plt = _plt()
+    fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
+    t = angles["time_s"]
+    for ax, names, title in ((axes[0], SEGMENTS, "segment angles"), (axes[1], JOINTS, "joint angles")):
+        for name in names:
+            if name in angles and np.isfinite(angles[name]).any():
+                ax.plot(t, np.degrees(angles[name]), label=name, lw=1)
+        for p in phases:
+            ax.axvspan(
+                p["start_s"], p["end_s"], color=_PHASE_COLORS.get(p["kind"], "#dddddd"), alpha=0.4, lw=0
+            )
+        ax.set_ylabel(f"{title} [deg]")
+        ax.legend(loc="upper right", fontsize=7, ncol=4)
+        ax.grid(alpha=0.3)
+    axes[1].set_xlabel("time [s] (shaded: stand-to-sit orange, sit-to-stand blue)")
+    fig.tight_layout()
+    _save(fig, path, dpi)
+
+
+def plot_vhc(
+    angles: Mapping[str, np.ndarray],
+    vhc: Mapping[str, Any],
+    phases: Sequence[Mapping[str, Any]],
+    path: Path,
+    dpi: int,
+) -> None:
+    """q_j against theta: the measured samples of every phase and the fitted polynomials."""
+    plt = _plt()
+    gen = vhc.get("generator")
+    coords = [c for c in (*JOINTS, *SEGMENTS) if c != gen and c in angles and np.isfinite(angles[c]).any()]
+    n = max(1, len(coords))
+    cols = min(4, n)
+    rows = (n + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(3.2 * cols, 2.6 * rows), squeeze=False)
+    t = angles["time_s"]
+    theta = angles.get(gen) if gen else None
+    for k, coord in enumerate(coords):
+        ax = axes[k // cols][k % cols]
+        for p in phases:
+            if theta is None:
+                break
+            m = (t >= p["start_s"]) & (t <= p["end_s"])
+            ax.plot(
+                np.degrees(theta[m]),
+                np.degrees(angles[coord][m]),
+                ".",
+                ms=1.5,
+                color=_PHASE_COLORS.get(p["kind"], "grey"),
+            )
+        for ph in vhc.get("phases", []):
+            coef = ph.get("coefficients", {}).get(coord)
+            rng = ph.get("theta_range")
+            if coef is None or rng is None:
+                continue
+            grid = np.linspace(rng[0], rng[1], 100)
+            ax.plot(np.degrees(grid), np.degrees(np.polynomial.polynomial.polyval(grid, coef)), "k-", lw=0.8)
+        ax.set_title(coord, fontsize=9)
+        ax.set_xlabel(f"theta = {gen} [deg]", fontsize=8)
+        ax.grid(alpha=0.3)
+    for k in range(len(coords), rows * cols):
+        axes[k // cols][k % cols].axis("off")
+    fig.tight_layout()
+    _save(fig, path, dpi)
+
+
+def plot_multipliers(control: Mapping[str, Any], path: Path, dpi: int) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(4.2, 4.2))
+    circle = np.exp(1j * np.linspace(0, 2 * np.pi, 200))
+    ax.plot(circle.real, circle.imag, "k-", lw=0.6)
+    for key, marker, label in (
+        ("open_loop_multipliers", "x", "open loop"),
+        ("closed_loop_multipliers", "o", "closed loop"),
+    ):
+        m = np.asarray(control.get(key, []), dtype=float).reshape(-1, 2)
+        if m.size:
+            ax.plot(m[:, 0], m[:, 1], marker, label=label, mfc="none")
+    ax.set_aspect("equal")
+    ax.set_xlabel("Re")
+    ax.set_ylabel("Im")
+    ax.legend(fontsize=8)
+    ax.set_title("characteristic multipliers", fontsize=9)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    _save(fig, path, dpi)
+
+
+def plot_series(
+    series: Mapping[str, np.ndarray], time_s: np.ndarray, ylabel: str, path: Path, dpi: int
+) -> None:
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(8, 3))
+    for name, v in series.items():
+        ax.plot(time_s, v, label=name, lw=1)
+    ax.set_xlabel("time [s]")
+    ax.set_ylabel(ylabel)
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    _save(fig, path, dpi)

@@ -1,0 +1,208 @@
+"""``report.md``: what was found, the diagnostics in words and numbers, and the figures (PNG, beside it)."""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from imupipe.io.atomic import write_text
+from imupipe.report import figures
+from imupipe.report.table import stage_headline
+
+REPORT = "report.md"
+FIG_DIR = "figures"
+
+
+def _load(path: Path) -> Any:
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+
+
+def _num(v: Any, digits: int = 4) -> str:
+    return f"{v:.{digits}g}" if isinstance(v, int | float) and not isinstance(v, bool) else str(v)
+
+
+def _section_ingest(info: Mapping[str, Any]) -> list[str]:
+    out = ["## Recording", ""]
+    rate = info.get("rate_hz")
+    out.append(
+        f"- rate: {_num(rate)} Hz (from {info.get('rate_source', '?')}); global frame {info.get('global_frame', '?')}"
+    )
+    for key in ("n_samples", "duration_s", "common_span_s"):
+        if key in info:
+            out.append(f"- {key}: {_num(info[key])}")
+    for s in info.get("sensors", []) or []:
+        if isinstance(s, Mapping):
+            out.append(
+                f"- sensor {s.get('device_id')} ({s.get('segment') or 'unmapped'}): {s.get('rows', '?')} rows, "
+                f"{s.get('dropped_packets', 0)} dropped packets"
+            )
+    for w in info.get("warnings", []) or []:
+        out.append(f"- warning: {w}")
+    return out + [""]
+
+
+def _section_generic(name: str, info: Mapping[str, Any]) -> list[str]:
+    out = [f"## {name}", "", f"_{info.get('description', '')}_ — {info.get('status')}", ""]
+    line = stage_headline(name, info)
+    if line:
+        out.append(f"- {line}")
+    for key, val in info.items():
+        if key in ("status", "description", "reason", "headline") or key.endswith("_time_s"):
+            continue  # wall times live in summary.json: the report of a rerun is byte-identical
+        text = json.dumps(val, sort_keys=True, default=str)
+        if len(text) > 400:
+            text = text[:400] + " …"
+        out.append(f"- {key}: `{text}`")
+    return out + [""]
+
+
+def _section_phases(phases: Mapping[str, Any] | None) -> list[str]:
+    if not phases:
+        return []
+    items = phases.get("phases", [])
+    out = [
+        "## Phases",
+        "",
+        f"{len(items)} transitions found:",
+        "",
+        "| # | kind | start [s] | end [s] | duration [s] |",
+        "|---|---|---|---|---|",
+    ]
+    for i, p in enumerate(items, 1):
+        out.append(
+            f"| {i} | {p['kind']} | {p['start_s']:.2f} | {p['end_s']:.2f} | {p['end_s'] - p['start_s']:.2f} |"
+        )
+    return out + [""]
+
+
+def _section_control(control: Mapping[str, Any] | None, sim: Mapping[str, Any] | None) -> list[str]:
+    out: list[str] = []
+    if control:
+        out += [
+            "## Controller",
+            "",
+            f"- kind: {control.get('kind')}, period/horizon {_num(control.get('period_s'))} s",
+        ]
+        for key in ("riccati_residual", "riccati_periodicity_error", "max_abs_P"):
+            if key in control:
+                out.append(f"- {key}: {_num(control[key])}")
+        for key in ("open_loop_multipliers", "closed_loop_multipliers"):
+            ms = control.get(key) or []
+            mags = [abs(complex(m[0], m[1])) for m in ms]
+            if mags:
+                out.append(
+                    f"- {key}: max |.| = {max(mags):.4g} ({'inside' if max(mags) < 1 else 'not inside'} the unit circle)"
+                )
+        out.append("")
+    if sim:
+        out += ["## Closed-loop simulation", ""]
+        for key in ("periods", "orbit_distance_initial", "orbit_distance_final", "max_abs_torque_nm"):
+            if key in sim:
+                out.append(f"- {key}: {_num(sim[key])}")
+        out.append("")
+    return out
+
+
+def diagnostics(
+    stages: Mapping[str, Mapping[str, Any]], control: Mapping[str, Any] | None, sim: Mapping[str, Any] | None
+) -> list[str]:
+    """What the numbers say, in words."""
+    out: list[str] = []
+    h = {n: dict(i.get("headline") or {}) for n, i in stages.items()}
+    if "dropped_packets" in h.get("ingest", {}):
+        out.append(
+            f"- {h['ingest']['dropped_packets']} dropped packets were kept as gaps (NaN with a mask), "
+            f"over {h['ingest'].get('sensors')} sensors."
+        )
+    fus = h.get("fusion", {})
+    if "max_mag_gated_fraction" in fus:
+        out.append(
+            f"- The magnetometer was gated on up to {100 * fus['max_mag_gated_fraction']:.1f} % of the samples "
+            f"of a sensor (field norm or dip off the calibrated one), the accelerometer on up to "
+            f"{100 * fus.get('max_acc_gated_fraction', 0.0):.1f} %."
+        )
+    unavailable = stages.get("angles", {}).get("unavailable") or {}
+    if unavailable:
+        out.append(
+            "- Unavailable coordinates: " + "; ".join(f"{k} ({v})" for k, v in unavailable.items()) + "."
+        )
+    dep = stages.get("motion", {}).get("max_theta_departure_rad")
+    if isinstance(dep, float):
+        out.append(
+            f"- The monotone motion generator departs from the measured one by at most {math.degrees(dep):.2f} deg."
+        )
+    worst = h.get("vhc", {}).get("worst_rms_deg")
+    if isinstance(worst, float):
+        out.append(f"- The worst per-phase constraint fit error is {worst:.2f} deg RMS.")
+    if control:
+        closed = [abs(complex(*m)) for m in control.get("closed_loop_multipliers") or []]
+        if closed:
+            verdict = "stable" if max(closed) < 1 else "NOT stable"
+            out.append(
+                f"- The closed loop of the transverse dynamics is {verdict}: largest multiplier "
+                f"{max(closed):.3g} (generator {control.get('generator')}, period {_num(control.get('period_s'))} s)."
+            )
+    if sim:
+        out.append(
+            f"- Simulated from {_num(sim.get('orbit_distance_initial'))} off the orbit, the distance is "
+            f"{_num(sim.get('orbit_distance_final'))} after {sim.get('periods')} periods; peak torque "
+            f"{_num(sim.get('max_abs_torque_nm'))} N m, "
+            f"{'within' if sim.get('within_capacity') else 'beyond'} the documented capacity."
+        )
+    return out
+
+
+def write_report(out_dir: Path, stages: Mapping[str, Mapping[str, Any]], *, dpi: int = 100) -> list[str]:
+    """Write ``report.md`` and its figures from the result files and the stage summaries; return the files."""
+    written = [REPORT]
+    fig_dir = out_dir / FIG_DIR
+    phases = _load(out_dir / "phases.json")
+    vhc = _load(out_dir / "vhc.json")
+    control = _load(out_dir / "control.json")
+    sim = _load(out_dir / "simulation.json")
+    lines = ["# imupipe report", ""]
+    lines += ["| stage | status | result |", "|---|---|---|"]
+    for name, info in stages.items():
+        lines.append(f"| {name} | {info.get('status')} | {stage_headline(name, info)} |")
+    missing = [n for n, i in stages.items() if i.get("status") == "not yet available"]
+    lines += ["", f"Stages not yet available: {', '.join(missing)}." if missing else "Every stage ran.", ""]
+    found = diagnostics(stages, control, sim)
+    if found:
+        lines += ["## What was found", "", *found, ""]
+    if "ingest" in stages and stages["ingest"].get("status") in ("ran", "cached"):
+        lines += _section_ingest(stages["ingest"])
+    angles_csv = out_dir / "angles.csv"
+    if angles_csv.is_file():
+        angles = figures.read_angles_csv(angles_csv)
+        figures.plot_angles(angles, (phases or {}).get("phases", []), fig_dir / "angles.png", dpi)
+        written.append(f"{FIG_DIR}/angles.png")
+        lines += ["## Angles", "", f"![angles]({FIG_DIR}/angles.png)", ""]
+        if vhc:
+            figures.plot_vhc(angles, vhc, (phases or {}).get("phases", []), fig_dir / "vhc.png", dpi)
+            written.append(f"{FIG_DIR}/vhc.png")
+    lines += _section_phases(phases)
+    if vhc:
+        lines += [
+            "## Virtual holonomic constraints",
+            "",
+            f"- generator θ = {vhc.get('generator')}, degree {vhc.get('degree')}",
+        ]
+        lines += ["", f"![vhc]({FIG_DIR}/vhc.png)", ""] if angles_csv.is_file() else [""]
+    if control:
+        figures.plot_multipliers(control, fig_dir / "multipliers.png", dpi)
+        written.append(f"{FIG_DIR}/multipliers.png")
+    lines += _section_control(control, sim)
+    if control:
+        lines += [f"![multipliers]({FIG_DIR}/multipliers.png)", ""]
+    lines += ["# Stage details", ""]
+    for name, info in stages.items():
+        if name != "report" and info.get("status") in ("ran", "cached"):
+            lines += _section_generic(name, info)
+    write_text(out_dir / REPORT, "\n".join(lines) + "\n")
+    return written

@@ -1,0 +1,41 @@
+"""The default layout of ``run.rrd``, declared in code."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from imupipe.viz import paths
+
+
+def default_blueprint() -> Any:
+    import rerun.blueprint as rrb
+
+    return rrb.Blueprint(
+        rrb.Tabs(
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin=paths.RAW, name="Raw signals"),
+                rrb.Spatial3DView(origin=paths.FUSION, name="Fused orientations"),
+                name="Sensors",
+            ),
+            rrb.Horizontal(
+                rrb.TimeSeriesView(origin=paths.KINEMATICS, name="Angles"),
+                rrb.Spatial3DView(origin=paths.BODY, name="Stick figure (recorded vs VHC)"),
+                name="Kinematics",
+            ),
+            rrb.Spatial2DView(origin=paths.VHC, name="q_j against theta"),
+            rrb.Horizontal(
+                rrb.Spatial2DView(origin=paths.control_orbit(), name="Phase portrait"),
+                rrb.TimeSeriesView(origin=f"{paths.CONTROL}/K", name="K(t)"),
+                name="Control",
+            ),
+            rrb.Horizontal(
+                rrb.Spatial3DView(origin=paths.sim_body(), name="Closed loop"),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin=f"{paths.SIM}/torque", name="Torques"),
+                    rrb.TimeSeriesView(origin=paths.sim_distance(), name="Distance to the orbit"),
+                ),
+                name="Simulation",
+            ),
+        ),
+        collapse_panels=True,
+    )

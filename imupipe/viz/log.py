@@ -1,0 +1,205 @@
+"""``log_<artifact>(rec, artifact)``: whole columns per entity with ``send_columns`` (never per-sample loops).
+
+The functions take a :class:`rerun.RecordingStream` and in-memory artifacts, and never read files. Entity paths
+come from :mod:`imupipe.viz.paths`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from imupipe.conventions import JOINTS, SEGMENTS
+from imupipe.viz import paths
+from imupipe.viz.stick import SEGMENT_FRACTIONS, stick_points
+
+_AXES = ["x", "y", "z"]
+_COLORS = [[230, 60, 60], [60, 170, 60], [60, 90, 230]]
+
+
+def _time(rr: Any, t: np.ndarray, timeline: str = paths.TIME) -> list[Any]:
+    return [rr.TimeColumn(timeline, duration=np.asarray(t, dtype=float))]
+
+
+def _scalars(
+    rec: Any,
+    entity: str,
+    t: np.ndarray,
+    values: np.ndarray,
+    names: list[str] | None = None,
+    timeline: str = paths.TIME,
+) -> None:
+    import rerun as rr
+
+    v = np.asarray(values, dtype=float)
+    rec.send_columns(entity, indexes=_time(rr, t, timeline), columns=rr.Scalars.columns(scalars=v))
+    if names is not None:
+        rec.log(entity, rr.SeriesLines(names=names, colors=_COLORS[: len(names)] or None), static=True)
+
+
+def log_raw(rec: Any, trial: Any, *, max_rate_hz: float | None = None) -> None:
+    """Raw acc [m/s^2], gyr [rad/s], mag [-] of every sensor of a :class:`~imupipe.io.streams.SyncedTrial`."""
+    step = 1 if max_rate_hz is None else max(1, math.ceil(trial.rate_hz / max_rate_hz))
+    t = np.asarray(trial.time_s)[::step]
+    for dev, s in trial.sensors.items():
+        for kind, arr in (
+            ("acc", s.acc_in_sensor_mps2),
+            ("gyr", s.gyr_in_sensor_rad_s),
+            ("mag", s.mag_in_sensor_au),
+        ):
+            if arr is not None:
+                _scalars(rec, paths.raw(dev, kind), t, np.asarray(arr)[::step], _AXES)
+
+
+def log_fusion(rec: Any, fusion: Any) -> None:
+    """Each sensor's fused orientation as a 3D frame (sensor -> world) plus its 1-sigma attitude error [rad]."""
+    import rerun as rr
+
+    t = np.asarray(fusion.time_s, dtype=float)
+    for i, (dev, s) in enumerate(_sensor_items(fusion)):
+        wxyz = np.asarray(s.world_from_sensor_quat_wxyz, dtype=float)
+        ok = np.all(np.isfinite(wxyz), axis=1)
+        xyzw = wxyz[ok][:, [1, 2, 3, 0]]
+        rec.log(paths.fusion_frame(dev), rr.Transform3D(translation=[0.4 * i, 0.0, 0.0]), static=True)
+        rec.log(paths.fusion_orientation(dev), rr.TransformAxes3D(0.15), static=True)
+        rec.send_columns(
+            paths.fusion_orientation(dev),
+            indexes=_time(rr, t[ok]),
+            columns=rr.Transform3D.columns(quaternion=xyzw),
+        )
+        std = getattr(s, "attitude_std_rad", None)
+        if std is not None:
+            _scalars(rec, paths.fusion_std(dev), t, np.asarray(std), _AXES)
+
+
+def _sensor_items(fusion: Any) -> list[tuple[str, Any]]:
+    for name in ("sensors", "orientations"):
+        d = getattr(fusion, name, None)
+        if isinstance(d, Mapping):
+            return list(d.items())
+    raise AttributeError("FusionResult has neither .sensors nor .orientations")
+
+
+def log_angles(rec: Any, angles: Any, *, height_m: float = 1.75) -> None:
+    """q of every available coordinate [rad] and the recorded stick figure."""
+    t = np.asarray(angles.time_s, dtype=float)
+    for name in angles.available:
+        _scalars(rec, paths.kinematics(name), t, np.asarray(angles.q[name]), [name])
+    seg = _segment_matrix(angles.q, len(t))
+    if seg is not None:
+        _log_stick(rec, paths.body("recorded"), t, seg, height_m, [80, 80, 220])
+
+
+def _segment_matrix(q: Mapping[str, np.ndarray], n: int) -> np.ndarray | None:
+    """(N, 4) absolute segment angles; unavailable segments default to 0 (upright), None if none is known."""
+    cols = [np.asarray(q[s], dtype=float) if s in q else np.full(n, np.nan) for s in SEGMENTS]
+    m = np.stack(cols, axis=1)
+    if not np.isfinite(m).any():
+        return None
+    return np.where(np.isfinite(m), m, 0.0)
+
+
+def _log_stick(
+    rec: Any, entity: str, t: np.ndarray, seg: np.ndarray, height_m: float, color: list[int]
+) -> None:
+    import rerun as rr
+
+    pts = stick_points(seg, {k: v * height_m for k, v in SEGMENT_FRACTIONS.items()})
+    rec.send_columns(entity, indexes=_time(rr, t), columns=rr.LineStrips3D.columns(strips=list(pts)))
+    rec.log(entity, rr.LineStrips3D.from_fields(colors=[color], radii=[0.01]), static=True)
+
+
+def log_vhc(rec: Any, phases: list[dict[str, Any]]) -> None:
+    """q_j against theta per phase: measured points (``data``) and the fitted polynomial (``fit``).
+
+    Args:
+        phases: Each ``{"label": str, "theta": (M,), "q": {coord: (M,)}, "coefficients": {coord: [c0, ...]}}``,
+            coefficients in powers of theta, low to high.
+    """
+    import rerun as rr
+
+    for coord in sorted({c for p in phases for c in p["q"]}):
+        pts, strips, labels = [], [], []
+        for p in phases:
+            if coord not in p["q"]:
+                continue
+            th = np.asarray(p["theta"], dtype=float)
+            qj = np.asarray(p["q"][coord], dtype=float)
+            ok = np.isfinite(th) & np.isfinite(qj)
+            pts.append(np.stack([th[ok], qj[ok]], axis=1))
+            coef = p["coefficients"].get(coord)
+            if coef is not None and ok.any():
+                grid = np.linspace(th[ok].min(), th[ok].max(), 100)
+                strips.append(np.stack([grid, np.polynomial.polynomial.polyval(grid, coef)], axis=1))
+                labels.append(p["label"])
+        if pts:
+            rec.log(paths.vhc_data(coord), rr.Points2D(np.concatenate(pts), radii=0.004), static=True)
+        if strips:
+            rec.log(paths.vhc_fit(coord), rr.LineStrips2D(strips, labels=labels, radii=0.003), static=True)
+
+
+def log_vhc_body(
+    rec: Any, time_s: np.ndarray, q_fit: Mapping[str, np.ndarray], *, height_m: float = 1.75
+) -> None:
+    """The stick figure rebuilt from theta through the constraints (``/body/vhc``)."""
+    seg = _segment_matrix(_segments_from(q_fit), len(time_s))
+    if seg is not None:
+        _log_stick(rec, paths.body("vhc"), np.asarray(time_s, dtype=float), seg, height_m, [220, 120, 40])
+
+
+def _segments_from(q: Mapping[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """Segment angles from whatever the mapping holds: segments as given, else cumulative joints."""
+    if all(s in q for s in SEGMENTS):
+        return dict(q)
+    if all(j in q for j in JOINTS):
+        cum = np.cumsum(np.stack([np.asarray(q[j], dtype=float) for j in JOINTS], axis=1), axis=1)
+        return {s: cum[:, i] for i, s in enumerate(SEGMENTS)}
+    return dict(q)
+
+
+def log_orbit(rec: Any, theta: np.ndarray, theta_dot: np.ndarray) -> None:
+    """Phase portrait (theta [rad], theta_dot [rad/s]) of the reference motion."""
+    import rerun as rr
+
+    strip = np.stack([np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)], axis=1)
+    rec.log(paths.control_orbit(), rr.LineStrips2D([strip], labels=["orbit"], radii=0.002), static=True)
+
+
+def log_gains(rec: Any, tau_s: np.ndarray, gains: np.ndarray) -> None:
+    """K(tau) over one period/horizon [s]: ``gains`` (M, n_in, n_state); one entity per input row, one series
+    per transverse state (``/control/K/<i>``), on the ``orbit_time`` timeline."""
+    k = np.asarray(gains, dtype=float)
+    if k.ndim == 2:
+        k = k[:, None, :]
+    for i in range(k.shape[1]):
+        _scalars(rec, paths.control_gain(i), tau_s, k[:, i, :], timeline=paths.ORBIT_TIME)
+
+
+def log_simulation(
+    rec: Any,
+    time_s: np.ndarray,
+    distance: np.ndarray,
+    torques_nm: Mapping[str, np.ndarray],
+    q_joints: Mapping[str, np.ndarray] | None = None,
+    *,
+    height_m: float = 1.75,
+) -> None:
+    """Closed loop: distance to the orbit [-], torque per actuated joint [N m], and the stick figure."""
+    t = np.asarray(time_s, dtype=float)
+    _scalars(rec, paths.sim_distance(), t, np.asarray(distance), ["distance"], timeline=paths.SIM_TIME)
+    for joint, tau in torques_nm.items():
+        _scalars(rec, paths.sim_torque(joint), t, np.asarray(tau), [joint], timeline=paths.SIM_TIME)
+    if q_joints:
+        import rerun as rr
+
+        seg = _segment_matrix(_segments_from(q_joints), len(t))
+        if seg is not None:
+            pts = stick_points(seg, {k: v * height_m for k, v in SEGMENT_FRACTIONS.items()})
+            rec.send_columns(
+                paths.sim_body(),
+                indexes=_time(rr, t, paths.SIM_TIME),
+                columns=rr.LineStrips3D.columns(strips=list(pts)),
+            )

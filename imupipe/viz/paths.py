@@ -1,0 +1,86 @@
+"""The one place that names rerun entity paths; the tree mirrors the pipeline stages.
+
+::
+
+    /raw/<sensor>/{acc,gyr,mag}          ingest: raw signals per sensor (time series)
+    /fusion/<sensor>/orientation         fusion: sensor -> world rotation (3D frame)
+    /fusion/<sensor>/attitude_std        fusion: 1-sigma attitude error [rad]
+    /kinematics/<coord>                  angles: q of every joint and segment [rad]
+    /body/recorded, /body/vhc            stick figure of the 4-segment model (recorded, rebuilt from the VHC)
+    /vhc/<coord>/data, /vhc/<coord>/fit  vhc: q_j against theta, measured points and fitted curves
+    /control/orbit                       control: phase portrait (theta, theta_dot) with the orbit
+    /control/K/<i>                       control: feedback gains K(t)
+    /sim/distance, /sim/torque/<joint>, /sim/body   simulation: closed loop
+"""
+
+from __future__ import annotations
+
+TIME = "time"
+"""Timeline of the recording [s from the first common sample]."""
+ORBIT_TIME = "orbit_time"
+"""Timeline along one period (or horizon) of the reference motion [s]."""
+SIM_TIME = "sim_time"
+"""Timeline of the closed-loop simulation [s]."""
+
+RAW = "/raw"
+FUSION = "/fusion"
+KINEMATICS = "/kinematics"
+BODY = "/body"
+VHC = "/vhc"
+CONTROL = "/control"
+SIM = "/sim"
+
+
+def raw(sensor: str, kind: str) -> str:
+    """Raw signal ``kind`` (``acc``, ``gyr`` or ``mag``) of one sensor."""
+    assert kind in ("acc", "gyr", "mag"), kind
+    return f"{RAW}/{sensor}/{kind}"
+
+
+def fusion_frame(sensor: str) -> str:
+    return f"{FUSION}/{sensor}"
+
+
+def fusion_orientation(sensor: str) -> str:
+    return f"{FUSION}/{sensor}/orientation"
+
+
+def fusion_std(sensor: str) -> str:
+    return f"{FUSION}/{sensor}/attitude_std"
+
+
+def kinematics(coord: str) -> str:
+    return f"{KINEMATICS}/{coord}"
+
+
+def body(which: str) -> str:
+    """Stick figure: ``recorded`` (from the angles) or ``vhc`` (rebuilt from theta and the constraints)."""
+    return f"{BODY}/{which}"
+
+
+def vhc_data(coord: str) -> str:
+    return f"{VHC}/{coord}/data"
+
+
+def vhc_fit(coord: str) -> str:
+    return f"{VHC}/{coord}/fit"
+
+
+def control_orbit() -> str:
+    return f"{CONTROL}/orbit"
+
+
+def control_gain(index: int) -> str:
+    return f"{CONTROL}/K/{index}"
+
+
+def sim_distance() -> str:
+    return f"{SIM}/distance"
+
+
+def sim_torque(joint: str) -> str:
+    return f"{SIM}/torque/{joint}"
+
+
+def sim_body() -> str:
+    return f"{SIM}/body"
