@@ -1,0 +1,21 @@
+"""Closed-loop nonlinear simulation of the transverse controller (seed 004 eq. 4.10, 4.55, 4.76)."""
+
+from imupipe.simulation.capacity import HUMAN_CAPACITY_NM_PER_KG, joint_capacities_nm, within_capacity
+from imupipe.simulation.closed_loop import (
+    ClosedLoopResult,
+    SimulationOptions,
+    initial_state,
+    simulate_closed_loop,
+)
+from imupipe.simulation.plant import scaled_plant
+
+__all__ = [
+    "HUMAN_CAPACITY_NM_PER_KG",
+    "ClosedLoopResult",
+    "SimulationOptions",
+    "initial_state",
+    "joint_capacities_nm",
+    "scaled_plant",
+    "simulate_closed_loop",
+    "within_capacity",
+]

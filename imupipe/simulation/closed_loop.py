@@ -1,0 +1,278 @@
+"""Closed-loop simulation of the full nonlinear model under the transverse controller (seed 004 eq. 4.10, 4.55).
+
+The plant ``M(q) qdd + C(q, qd) qd + G(q) = B u`` (Pinocchio ABA) runs under the controller in one of two modes:
+
+* ``"continuous"``: the control law inside the integrator's right-hand side - the
+  continuous-time design of the theory, whose orbit is invariant, so the distance decays at the rate of the
+  closed-loop multipliers; results are sampled at ``control_rate_hz``. Integrated by Dormand-Prince 5(4)
+  (``rtol`` 1e-8, ``atol`` 1e-10): the tables make the law only piecewise smooth, which an 8th-order method
+  pays for in rejected steps.
+* ``"sampled"``: as an embedded controller runs: sampled at ``control_rate_hz`` from (optionally noisy)
+  measurements, output held over the sample (zero-order hold), ``tau`` warm-started from the previous sample,
+  the plant integrated by ``substeps`` RK4 steps per sample. The hold perturbs the orbit by O(1/rate): the
+  distance settles at a floor instead of decaying to zero (cart-pendulum: ~4e-3 at 1 kHz, ~0.018 at 250 Hz);
+  ``hold_compensation`` (the law evaluated half a sample ahead) restores the continuous decay.
+
+The plant may differ from the controller's model (:func:`~imupipe.simulation.plant.scaled_plant`).
+
+The distance to the orbit is eq. (4.30): ``min_tau ||(q - q*(tau), qd - qd*(tau))||`` (Euclidean, SI units),
+over a polygon through ``distance_points`` samples of the orbit (floor ~1e-8 at the default).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from imupipe.control.controller import TransverseController
+from imupipe.dynamics.model import PlanarModel
+from imupipe.errors import ConfigError, ImupipeError, SimulationError
+
+from .capacity import within_capacity
+
+
+@dataclass(frozen=True)
+class SimulationOptions:
+    """How to simulate.
+
+    Attributes:
+        mode: ``"continuous"`` or ``"sampled"`` (see the module docstring); noise needs ``"sampled"``.
+        periods: Simulated time in orbit periods (durations for a finite motion) (>= 1).
+        control_rate_hz: Controller sampling rate [Hz] (1000: an exoskeleton's loop).
+        substeps: RK4 steps per control sample.
+        initial_offset: Offset of ``(q, qd)`` (2n,) from the orbit's start ``(Phi(theta0), Phi' thetad0)``.
+        noise_q: Std of the position measurement noise per joint [rad or m]; 0 = none.
+        noise_qd: Std of the velocity measurement noise [rad/s or m/s]; 0 = none.
+        seed: Seed of the noise generator.
+        hold_compensation: ``"sampled"`` only: evaluate the law at the state predicted half a sample ahead
+            (the controller's own model, the previous output), so the held output is the law's mean over the
+            sample: the orbit-distance floor of the hold drops from O(1/rate) to O(1/rate^2).
+        samples_per_period: Output samples per period in ``"continuous"`` mode (the control law is evaluated
+            wherever the integrator needs it; ``control_rate_hz`` is then unused).
+        distance_points: Orbit samples for the distance of eq. (4.30).
+        max_distance: Stop with :class:`SimulationError` when the distance to the orbit exceeds this.
+    """
+
+    mode: str = "continuous"
+    periods: int = 10
+    control_rate_hz: float = 1000.0
+    substeps: int = 1
+    initial_offset: tuple[float, ...] | None = None
+    noise_q: float = 0.0
+    noise_qd: float = 0.0
+    seed: int = 0
+    hold_compensation: bool = False
+    samples_per_period: int = 200
+    distance_points: int = 4001
+    max_distance: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.periods < 1 or self.control_rate_hz <= 0 or self.substeps < 1:
+            raise ConfigError(f"simulation: periods ({self.periods}), control_rate_hz ({self.control_rate_hz}) and"
+                              f" substeps ({self.substeps}) must be positive")
+        if self.mode not in ("continuous", "sampled"):
+            raise ConfigError(f"simulation.mode: expected 'continuous' or 'sampled', got {self.mode!r}")
+        if self.mode == "continuous" and (self.noise_q > 0 or self.noise_qd > 0):
+            raise ConfigError("simulation.noise_q / noise_qd: sensor noise needs simulation.mode = 'sampled'")
+        if self.noise_q < 0 or self.noise_qd < 0:
+            raise ConfigError(f"simulation: noise std must be >= 0, got {self.noise_q}, {self.noise_qd}")
+
+
+@dataclass(frozen=True)
+class ClosedLoopResult:
+    """A simulated closed loop, sampled at the control rate.
+
+    Attributes:
+        t_s: Times (N,) [s] (the control samples, or ``samples_per_period`` per period in continuous mode);
+            q, qd: true joint states (N, n); u: applied efforts (N, n-1) [N m or N].
+        tau_s: Projection of each sample onto the orbit (N,) [s]; x_perp: transverse states (N, 2n-1).
+        orbit_distance: Distance to the orbit, eq. (4.30), (N,).
+        period_s: The orbit's period (duration) [s].
+        actuated_joints: Names of the columns of ``u``.
+        capacity_nm: Capacity per actuated joint [N m] (inf = unknown).
+    """
+
+    t_s: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    u: np.ndarray
+    tau_s: np.ndarray
+    x_perp: np.ndarray
+    orbit_distance: np.ndarray
+    period_s: float
+    actuated_joints: tuple[str, ...]
+    capacity_nm: dict[str, float]
+
+    def _per_period(self, values: np.ndarray) -> np.ndarray:
+        k = np.minimum((self.t_s / self.period_s).astype(int), int(round(self.t_s[-1] / self.period_s)) - 1)
+        return np.array([values[k == i].max() for i in range(int(k.max()) + 1)])
+
+    def distance_per_period(self) -> np.ndarray:
+        """Max distance to the orbit within each period (P,)."""
+        return self._per_period(self.orbit_distance)
+
+    def transverse_norm_per_period(self) -> np.ndarray:
+        """Max ``||x_perp||`` within each period (P,)."""
+        return self._per_period(np.linalg.norm(self.x_perp, axis=1))
+
+    def peak_torque_nm(self) -> dict[str, float]:
+        return {j: float(np.abs(self.u[:, i]).max()) for i, j in enumerate(self.actuated_joints)}
+
+    def rms_torque_nm(self) -> dict[str, float]:
+        return {j: float(np.sqrt(np.mean(self.u[:, i] ** 2))) for i, j in enumerate(self.actuated_joints)}
+
+    def to_json(self) -> dict[str, object]:
+        """The contract's ``simulation.json`` fields (plus per-period series)."""
+        peak = self.peak_torque_nm()
+        return {
+            "periods": int(round(self.t_s[-1] / self.period_s)),
+            "period_s": float(self.period_s),
+            "orbit_distance_initial": float(self.orbit_distance[0]),
+            "orbit_distance_final": float(self.orbit_distance[-1]),
+            "orbit_distance_per_period": self.distance_per_period().tolist(),
+            "transverse_norm_per_period": self.transverse_norm_per_period().tolist(),
+            "max_abs_torque_nm": float(max(peak.values())),
+            "peak_torque_nm": peak,
+            "rms_torque_nm": self.rms_torque_nm(),
+            "capacity_nm": {j: (c if np.isfinite(c) else None) for j, c in self.capacity_nm.items()},
+            "within_capacity": within_capacity(peak, self.capacity_nm),
+        }
+
+
+class _OrbitPolygon:
+    """The orbit in the full state space ``(q*, qd*)`` as a polygon, for eq. (4.30)."""
+
+    def __init__(self, controller: TransverseController, points: int) -> None:
+        orbit, vhc = controller.system.orbit, controller.system.vhc
+        t = np.linspace(0.0, orbit.period_s, points)
+        states = [orbit.state(float(ti)) for ti in t]
+        self.x = np.array([np.concatenate([vhc.phi(th), vhc.phi(th, 1) * thd]) for th, thd, _ in states])
+
+        self.periodic = controller.kind == "periodic"
+        self.a, self.d = self.x[:-1], np.diff(self.x, axis=0)
+        self.dd = np.maximum(np.einsum("ij,ij->i", self.d, self.d), 1e-300)
+
+    def distance(self, x: np.ndarray) -> float:
+        """Distance to the polygon: the nearest of every 16th vertex, then the segments within 32 of it."""
+        i = int(np.argmin(np.sum((self.x[::16] - x) ** 2, axis=1))) * 16
+        window = np.arange(i - 32, i + 32)
+        m = self.a.shape[0]
+        sl = window % m if self.periodic else window[(window >= 0) & (window < m)]
+        a, d = self.a[sl], self.d[sl]
+        s = np.clip(np.einsum("ij,ij->i", x - a, d) / self.dd[sl], 0, 1)
+        near = float(np.sqrt(np.min(np.sum((x - a - s[:, None] * d) ** 2, axis=1))))
+        if near > 0.05 * float(np.linalg.norm(self.d, axis=1).sum()):  # far away: search every segment
+            s = np.clip(np.einsum("ij,ij->i", x - self.a, self.d) / self.dd, 0, 1)
+            near = float(np.sqrt(np.min(np.sum((x - self.a - s[:, None] * self.d) ** 2, axis=1))))
+        return near
+
+
+def initial_state(controller: TransverseController, offset: np.ndarray | None = None) -> np.ndarray:
+    """``(q, qd)`` (2n,) at the orbit's start plus ``offset``."""
+    orbit = controller.system.orbit
+    q0, qd0 = orbit.reduced.full_state(orbit.theta0, orbit.thetadot0)
+    x0 = np.concatenate([q0, qd0])
+    if offset is not None:
+        off = np.asarray(offset, float)
+        if off.shape != x0.shape:
+            raise ConfigError(f"simulation.initial_offset: expected {x0.size} values (q then qd), got {off.size}")
+        x0 = x0 + off
+    return x0
+
+
+def _continuous(controller: TransverseController, model: PlanarModel, x0: np.ndarray, t_end: float,
+                t_eval: np.ndarray) -> np.ndarray:
+    """The closed loop with the control law in the right-hand side (DOP853); states at ``t_eval`` (N, 2n)."""
+    n, b = model.n, model.B
+
+    def rhs(_t: float, x: np.ndarray) -> np.ndarray:
+        try:
+            u = controller(x[:n], x[n:])
+        except ImupipeError as err:
+            raise SimulationError(f"closed loop at t = {_t:.4g} s: {err}") from err
+        return np.concatenate([x[n:], model.forward_dynamics(x[:n], x[n:], b @ u)])
+
+    sol = solve_ivp(rhs, (0.0, t_end), x0, method="RK45", rtol=1e-8, atol=1e-10, t_eval=t_eval)
+    if not sol.success:
+        raise SimulationError(f"closed loop: integration failed at t = {sol.t[-1]:.4g} s ({sol.message})")
+    return np.asarray(sol.y.T)
+
+
+def simulate_closed_loop(
+    controller: TransverseController,
+    options: SimulationOptions | None = None,
+    *,
+    plant: PlanarModel | None = None,
+    capacity_nm: dict[str, float] | None = None,
+) -> ClosedLoopResult:
+    """Simulate the plant under ``controller`` (see the module docstring).
+
+    Args:
+        controller: The synthesised controller (its model is the nominal one).
+        options: Duration, rate, initial offset, noise.
+        plant: The simulated model; default the controller's (no mismatch).
+        capacity_nm: Capacity per actuated joint [N m]; default the controller's torque limits.
+
+    Raises:
+        SimulationError: the state leaves the controller's domain, blows up or becomes non-finite.
+    """
+    opts = options or SimulationOptions()
+    model = plant or controller.system.model
+    n, b = model.n, model.B
+    dt = 1.0 / opts.control_rate_hz if opts.mode == "sampled" else controller.period_s / opts.samples_per_period
+    steps = int(np.ceil(opts.periods * controller.period_s / dt))
+    h = dt / opts.substeps
+    rng = np.random.default_rng(opts.seed)
+    polygon = _OrbitPolygon(controller, opts.distance_points)
+    x = initial_state(controller, None if opts.initial_offset is None else np.asarray(opts.initial_offset))
+
+    def f(state: np.ndarray, force: np.ndarray) -> np.ndarray:
+        return np.concatenate([state[n:], model.forward_dynamics(state[:n], state[n:], force)])
+
+    if opts.mode == "continuous":
+        xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt)
+    rows_x, rows_u, rows_tau, rows_xp, rows_d = [], [], [], [], []
+    tau_prev: float | None = None
+    force = np.zeros(n)
+    for step in range(steps + 1):
+        if opts.mode == "continuous":
+            x = xs[step]
+        dist = polygon.distance(x)
+        if not np.all(np.isfinite(x)) or dist > opts.max_distance:
+            raise SimulationError(f"closed loop: distance to the orbit {dist:.3g} > {opts.max_distance:g} (or"
+                                  f" non-finite state) at t = {step * dt:.4g} s; the controller does not hold it")
+        meas = x.copy()
+        if opts.noise_q > 0 or opts.noise_qd > 0:
+            meas += np.concatenate([rng.normal(0.0, opts.noise_q, n), rng.normal(0.0, opts.noise_qd, n)])
+        if opts.hold_compensation and opts.mode == "sampled":
+            nominal = controller.system.model
+            qdd = nominal.forward_dynamics(meas[:n], meas[n:], force)
+            meas = meas + 0.5 * dt * np.concatenate([meas[n:], qdd])
+        try:
+            out = controller.evaluate(meas[:n], meas[n:], tau_prev)
+        except ImupipeError as err:
+            raise SimulationError(f"closed loop at t = {step * dt:.4g} s: {err}") from err
+        tau_prev = out.tau_s
+        rows_x.append(x)
+        rows_u.append(out.u)
+        rows_tau.append(out.tau_s)
+        rows_xp.append(out.x_perp)
+        rows_d.append(dist)
+        if step == steps or opts.mode == "continuous":
+            continue
+        force = b @ out.u
+        for _ in range(opts.substeps):
+            k1 = f(x, force)
+            k2 = f(x + 0.5 * h * k1, force)
+            k3 = f(x + 0.5 * h * k2, force)
+            k4 = f(x + h * k3, force)
+            x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
+    xs = np.array(rows_x)
+    caps = capacity_nm or {j: float(c) for j, c in zip(controller.actuated_joints, controller.torque_limit_nm,
+                                                      strict=True)}
+    return ClosedLoopResult(
+        t_s=np.arange(steps + 1) * dt, q=xs[:, :n], qd=xs[:, n:], u=np.array(rows_u), tau_s=np.array(rows_tau),
+        x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d), period_s=controller.period_s,
+        actuated_joints=controller.actuated_joints, capacity_nm=caps)

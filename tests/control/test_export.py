@@ -1,0 +1,83 @@
+"""The controller exported as C: compiled with the system compiler, equal to the Python controller to 1e-9."""
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from imupipe.control.codegen import time_per_call_c
+from imupipe.control.controller import build_controller_problem, synthesise_controller
+from imupipe.control.export import aligned_model, compile_controller, controller_function, export_controller
+from imupipe.control.symbolic import symbolic_dynamics
+from imupipe.dynamics.chain import cart_pendulum_chain
+from imupipe.dynamics.orbit import integrate_orbit
+from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
+from imupipe.dynamics.transverse import transverse_linearisation
+from imupipe.dynamics.urdf import model_from_chain
+from imupipe.errors import ModelError
+
+
+@pytest.fixture(scope="module")
+def controller():
+    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
+    vhc = VirtualConstraint.from_polynomials(model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
+    orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0, t_max_s=30.0)
+    system = transverse_linearisation(model, vhc, orbit)
+    return synthesise_controller(build_controller_problem(system, [1.0, 1.0, 1.0], [1.0], table_points=201,
+                                                          torque_limit_nm=6.0))
+
+
+def _states(controller, count, seed):
+    rng = np.random.default_rng(seed)
+    orbit = controller.system.orbit
+    for t in rng.uniform(0.0, orbit.period_s, count):
+        q, qd = orbit.reduced.full_state(*orbit.state(t)[:2])
+        yield q + rng.normal(0.0, 0.01, q.size), qd + rng.normal(0.0, 0.02, q.size)
+
+
+def _python(controller, q, qd):
+    out = controller.evaluate(q, qd)
+    return np.concatenate([out.u, [out.tau_s], out.x_perp, out.v])
+
+
+def test_aligned_model_has_pinocchio_dynamics_to_1e10(controller):
+    """The export's symbolic M, C qd, G (of the aligned copy) against Pinocchio on the chain's own model."""
+    model = controller.system.model
+    sym = symbolic_dynamics(aligned_model(model.pin_model))
+    rng = np.random.default_rng(0)
+    for _ in range(10):
+        q, qd = rng.uniform(-2, 2, 2), rng.uniform(-3, 3, 2)
+        np.testing.assert_allclose(np.array(sym.M(q)), model.M(q), atol=1e-10)
+        np.testing.assert_allclose(np.array(sym.C_qd(q, qd)).ravel() + np.array(sym.G(q)).ravel(),
+                                   model.nonlinear_effects(q, qd), atol=1e-10)
+
+
+def test_non_coordinate_axis_is_refused():
+    model = pin.Model()
+    j = model.addJoint(0, pin.JointModelRevoluteUnaligned(np.array([0.0, 0.6, 0.8])), pin.SE3.Identity(), "a")
+    model.appendBodyToJoint(j, pin.Inertia.Random(), pin.SE3.Identity())
+    with pytest.raises(ModelError, match="axis"):
+        aligned_model(model)
+
+
+def test_casadi_function_equals_python_controller(controller):
+    fn = controller_function(controller)
+    for q, qd in _states(controller, 20, 1):
+        got = np.concatenate([np.array(y).ravel() for y in fn(q, qd)])
+        np.testing.assert_allclose(got, _python(controller, q, qd), rtol=1e-12, atol=1e-12)
+
+
+def test_compiled_c_equals_python_controller_and_runs_well_under_1_ms(controller, tmp_path):
+    export = export_controller(controller, tmp_path)
+    manifest = json.loads(export.manifest.read_text())
+    assert manifest["layout"]["outputs"][0] == ["u", 1]
+    compiled = compile_controller(export)
+    saturated = 0
+    for q, qd in _states(controller, 30, 2):
+        want = _python(controller, q, qd)
+        np.testing.assert_allclose(compiled(np.concatenate([q, qd])), want, rtol=1e-9, atol=1e-9)
+        saturated += abs(want[0]) == 6.0
+    assert saturated > 0  # the clipping is exercised too
+    per_call_s = time_per_call_c(export.c, np.concatenate(next(_states(controller, 1, 3))), calls=5000)
+    assert 0.0 < per_call_s < 1e-3
