@@ -245,8 +245,8 @@ def _split_steps(problem: PeriodicLQRProblem, grid: _Grid, counts: np.ndarray,
         for q in range(1, k):
             prod = parts[off + q] @ prod
         off += k
-        err_parent[i] = (np.linalg.norm((phi[j] - prod) * scale) / max(np.linalg.norm(phi[j] * scale), 1e-300)
-                         / (1.0 - float(k) ** -_ORDER))
+        ref_norm = max(float(np.linalg.norm(phi[j] * scale)), 1e-300)
+        err_parent[i] = float(np.linalg.norm((phi[j] - prod) * scale)) / ref_norm / (1.0 - float(k) ** -_ORDER)
     new_local[pos] = np.repeat(err_parent / s_idx.astype(float) ** _RATE, s_idx)
     node_index = np.concatenate([first, [new_m]])
     return _Grid(new_t, new_phi, new_local), node_index, err_parent
