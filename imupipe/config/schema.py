@@ -13,10 +13,13 @@ from typing import Literal
 from pydantic import Field
 
 from imupipe.config._base import _Section
+from imupipe.config.interaction import AdmittanceConfig, BalanceConfig
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
 
 __all__ = [
+    "AdmittanceConfig",
     "AnglesConfig",
+    "BalanceConfig",
     "Config",
     "ControlConfig",
     "FusionConfig",
@@ -275,6 +278,13 @@ class Config(_Section):
     control: ControlConfig = Field(default=ControlConfig(), description="[-] Riccati LQR.", examples=[{}])
     simulation: SimulationConfig = Field(
         default=SimulationConfig(), description="[-] Closed-loop simulation.", examples=[{}]
+    )
+    balance: BalanceConfig = Field(
+        default=BalanceConfig(), description="[-] Support polygon and falling risk (balance.json).", examples=[{}]
+    )
+    admittance: AdmittanceConfig = Field(
+        default=AdmittanceConfig(), description="[-] Admittance loop checked for passivity (admittance.json).",
+        examples=[{}],
     )
     viz: VizConfig = Field(default=VizConfig(), description="[-] rerun recording.", examples=[{}])
     report: ReportConfig = Field(default=ReportConfig(), description="[-] Report.", examples=[{}])

@@ -56,12 +56,16 @@ def _package_sources() -> str:
 
 def _mirrored_params() -> dict[str, set[str]]:
     """Sections passed whole to a library parameter class (``params_from``): its field names count as read."""
+    from imupipe.balance.admittance import AdmittanceParams
+    from imupipe.balance.zmp import SupportGeometry
     from imupipe.fusion.params import FusionParams
     from imupipe.kinematics.params import AnglesParams
 
     return {
         "fusion": {f.name for f in dataclasses.fields(FusionParams)},
         "calibration": {f.name for f in dataclasses.fields(AnglesParams)},
+        "balance": {f.name for f in dataclasses.fields(SupportGeometry)},
+        "admittance": {f.name for f in dataclasses.fields(AdmittanceParams)},
     }
 
 
@@ -91,3 +95,8 @@ def test_mirrored_defaults_equal_the_library_defaults() -> None:
     # and the config exposes every library parameter
     assert set(cfg.fusion.model_dump()) == {f.name for f in dataclasses.fields(FusionParams)}
     assert set(cfg.calibration.model_dump()) == {f.name for f in dataclasses.fields(AnglesParams)}
+    from imupipe.balance.admittance import AdmittanceParams
+    from imupipe.balance.zmp import SupportGeometry
+
+    assert params_from(cfg.balance, SupportGeometry) == SupportGeometry()
+    assert params_from(cfg.admittance, AdmittanceParams) == AdmittanceParams()

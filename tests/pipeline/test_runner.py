@@ -63,9 +63,11 @@ def test_changing_lqr_weights_changes_only_control_and_after(base_dir: Path) -> 
     changed = [n for n in STAGE_NAMES if ref[n] != lqr[n]]
     assert changed == ["control", "simulation", "report"]
     fit = stage_keys(runs.config(base_dir, overrides=("vhc.degree=4",)))
+    # the model stage reruns too: its balance.json uses the phases (seat support while seated)
     assert [n for n in STAGE_NAMES if ref[n] != fit[n]] == [
         "motion",
         "vhc",
+        "model",
         "control",
         "simulation",
         "report",
