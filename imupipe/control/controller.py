@@ -282,32 +282,53 @@ class TransverseController:
     @cached_property
     def sampled_system(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(t, A, B)`` of eq. 4.62 at the table grid and its midpoints: (2N-1,), (2N-1, k, k), (2N-1, k, m)."""
+        return self._sampled(1)
+
+    def _sampled(self, substeps: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(t, A, B)`` at ``2 substeps`` equal parts of every table interval (2 substeps (N-1) + 1 points)."""
         t = self.gain_table.t_s
-        fine = np.sort(np.concatenate([t, 0.5 * (t[1:] + t[:-1])]))
+        w = np.arange(2 * substeps) / (2 * substeps)
+        fine = np.concatenate([(t[:-1, None] + w[None, :] * np.diff(t)[:, None]).ravel(), t[-1:]])
         return self.system.sample(fine)
 
-    def monodromy(self, closed_loop: bool = True) -> np.ndarray:
-        """Transition matrix over ``[0, T]`` of ``x' = (A + B K_table) x`` (or ``x' = A x``), (k, k).
-
-        Classical RK4 on the table grid (``K_table`` is linear inside each step, so RK4 keeps its order),
-        ``A``, ``B`` from :attr:`sampled_system`.
-        """
-        _, a, b = self.sampled_system
+    def _monodromy(self, closed_loop: bool, substeps: int) -> np.ndarray:
+        _, a, b = self.sampled_system if substeps == 1 else self._sampled(substeps)
         g = self.gain_table.gains
+        n_int = g.shape[0] - 1
         if closed_loop:
-            g_mid = 0.5 * (g[1:] + g[:-1])
-            gains = np.empty((a.shape[0], *g.shape[1:]))
-            gains[0::2], gains[1::2] = g, g_mid
-            a = a + b @ gains
+            w = (np.arange(2 * substeps) / (2 * substeps))[None, :, None, None]
+            gains = ((1.0 - w) * g[:-1, None] + w * g[1:, None]).reshape(-1, *g.shape[1:])
+            a = a + b @ np.concatenate([gains, g[-1:]])
         x = np.eye(a.shape[1])
-        h = np.diff(self.gain_table.t_s)
-        for j in range(h.size):
+        h = np.repeat(np.diff(self.gain_table.t_s) / substeps, substeps)
+        for j in range(n_int * substeps):
             a0, am, a1 = a[2 * j], a[2 * j + 1], a[2 * j + 2]
             k1 = a0 @ x
             k2 = am @ (x + 0.5 * h[j] * k1)
             k3 = am @ (x + 0.5 * h[j] * k2)
             k4 = a1 @ (x + h[j] * k3)
             x = x + h[j] / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
+        return x
+
+    def monodromy(self, closed_loop: bool = True, rtol: float = 1e-4, max_substeps: int = 16) -> np.ndarray:
+        """Transition matrix over ``[0, T]`` of ``x' = (A + B K_table) x`` (or ``x' = A x``), (k, k).
+
+        Classical RK4 with ``s`` steps per table interval (``K_table`` is linear inside each interval, so RK4
+        keeps its order), ``A``, ``B`` sampled at the steps. ``s`` starts at 1 and doubles until two successive
+        results agree to ``rtol`` (of the largest entry) or ``s = max_substeps``: on an orbit where ``A(t)``
+        varies faster than the table resolves (large ``beta/alpha``), one step per interval is not the
+        transition matrix (the open-loop ``I``-multiplier then drifts from 1, the two closed-loop computations
+        disagree).
+        """
+        x = self._monodromy(closed_loop, 1)
+        s = 1
+        while s < max_substeps:
+            s *= 2
+            nxt = self._monodromy(closed_loop, s)
+            done = float(np.max(np.abs(nxt - x))) <= rtol * max(float(np.max(np.abs(nxt))), 1.0)
+            x = nxt
+            if done:
+                break
         return x
 
     def closed_loop_multipliers(self) -> np.ndarray:
@@ -388,22 +409,46 @@ def build_controller_problem(
     return ControllerProblem(system, q, r, s, lim, int(table_points), float(tol))
 
 
+def _alpha_keeps_sign(system: TransverseSystem, lo: float, hi: float, step: float = 2e-4) -> bool:
+    """True when alpha keeps the sign it has at theta0 on a grid of ``[lo, hi]`` at most ``step`` apart [rad].
+
+    A coarse scan (:func:`~imupipe.dynamics.integral.regular_interval`) misses a pair of close zeros of alpha
+    (a thin sliver where alpha dips through zero and back, e.g. where an extrapolated VHC winds a joint round).
+    """
+    reduced, theta0 = system.orbit.reduced, system.orbit.theta0
+    a0 = np.sign(reduced.alpha(theta0))
+    grid = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / step)) + 1, 2))
+    return all(np.sign(reduced.alpha(float(t))) == a0 for t in grid)
+
+
 def wide_integral(system: TransverseSystem, margin: float = 1.0) -> IntegralOfMotion:
     """The orbit's integral of motion on ``[min - m w, max + m w]`` (``w`` the orbit's theta range), kept to at
     most half-way to the nearest ``alpha = 0`` (a pole of ``beta/alpha``, ``gamma/alpha``).
 
     :func:`~imupipe.dynamics.orbit.integrate_orbit` builds ``I`` with a 25 % margin; a perturbed start of a
-    multi-joint model can swing further before the loop pulls it back.
+    multi-joint model can swing further before the loop pulls it back. The wider domain is used only when alpha
+    keeps its sign on a fine grid of it and its series converge as well as the orbit's own (otherwise a pole
+    inside, or a non-converged Chebyshev series, makes ``I`` garbage even on the orbit); the margin is halved
+    until both hold, else the orbit's own integral is kept.
     """
     orbit = system.orbit
     th_min, th_max = float(orbit.theta.min()), float(orbit.theta.max())
     width = max(th_max - th_min, 1e-3)
     lo_reg, hi_reg = regular_interval(orbit.reduced, orbit.theta0, th_min - 4 * width, th_max + 4 * width)
-    lo = th_min - min(margin * width, 0.5 * (th_min - lo_reg))
-    hi = th_max + min(margin * width, 0.5 * (hi_reg - th_max))
-    if lo >= orbit.integral.domain[0] and hi <= orbit.integral.domain[1]:
-        return orbit.integral
-    return integral_of_motion(orbit.reduced, orbit.theta0, orbit.thetadot0, (lo, hi))
+    own = orbit.integral
+    tail_ok = max(10.0 * own.series_tail, 1e-12)
+    m = margin
+    for _ in range(4):
+        lo = th_min - min(m * width, 0.5 * (th_min - lo_reg))
+        hi = th_max + min(m * width, 0.5 * (hi_reg - th_max))
+        if lo >= own.domain[0] and hi <= own.domain[1]:
+            return own
+        if _alpha_keeps_sign(system, lo, hi):
+            wide = integral_of_motion(orbit.reduced, orbit.theta0, orbit.thetadot0, (lo, hi))
+            if wide.series_tail <= tail_ok:
+                return wide
+        m *= 0.5
+    return own
 
 
 def synthesise_controller(problem: ControllerProblem) -> TransverseController:

@@ -62,6 +62,46 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
     return gen, {j: coef[j] for j in joints if j != gen}, tuple(fit.theta_range)
 
 
+def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -> dict[str, Any]:
+    """Where the orbit lies against the fitted VHC: the fitted generator range, the zeros of alpha in it, the
+    orbit's range and the fraction of it outside the data (a polynomial VHC extrapolated beyond its fit is not
+    the recorded motion), with a sentence saying what that means."""
+    orbit = controller.system.orbit
+    reduced = orbit.reduced
+    lo, hi = float(min(theta_range)), float(max(theta_range))
+    grid = np.linspace(lo, hi, 2001)
+    alpha = np.array([reduced.alpha(float(t)) for t in grid])
+    flips = np.nonzero(np.diff(np.sign(alpha)))[0]
+    zeros = [float(grid[i] - alpha[i] * (grid[i + 1] - grid[i]) / (alpha[i + 1] - alpha[i])) for i in flips]
+    th = np.asarray(orbit.theta, float)
+    outside = float(np.mean((th < lo) | (th > hi)))
+    o_lo, o_hi = float(th.min()), float(th.max())
+    margin = float(min(abs(z - t) for z in zeros for t in (o_lo, o_hi))) if zeros else None
+    within = outside == 0.0
+    gen = controller.system.vhc.generator
+    if within:
+        text = f"the orbit stays inside the fitted {gen} range"
+    else:
+        text = (f"the orbit ({gen} in [{o_lo:.4g}, {o_hi:.4g}] rad) lies {100 * outside:.0f} % outside the fitted"
+                f" range [{lo:.4g}, {hi:.4g}] rad: there the VHC is the cubic extrapolated, not the recorded motion,"
+                " so the orbit, its multipliers and any simulation on it are not the person's sit-to-stand")
+        if zeros:
+            text += (f"; alpha = 0 inside the fitted range at {', '.join(f'{z:.4g}' for z in zeros)} rad"
+                     " (gamma != 0 there), so no motion of the passive-ankle reduced dynamics crosses them")
+    return {
+        "theta_range_fitted": [lo, hi],
+        "theta0_source": "control.theta0_rad" if theta0_given else "start of the fitted range",
+        "alpha_zeros_in_fitted_range": zeros,
+        "orbit_theta_range": [o_lo, o_hi],
+        "orbit_fraction_outside_fitted_range": outside,
+        "orbit_within_fitted_range": within,
+        "orbit_distance_to_alpha_zero_rad": margin,
+        "integral_series_converged": bool(orbit.integral.is_accurate),
+        "integral_series_tail": float(orbit.integral.series_tail),
+        "diagnosis": text,
+    }
+
+
 def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     c = cfg.control
     model = inputs["model"]
@@ -82,8 +122,11 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
         riccati_tol=c.riccati_tol,
     )
     art.doc["phase"] = c.phase
+    art.doc["validity"] = orbit_validity(art.controller, theta_range, theta0_given=c.theta0_rad is not None)
     write_json(out_dir / OUTPUT, art.doc)
-    summary = {"headline": control_chain.headline(art.doc), "riccati_solve_time_s": art.solve_time_s}
+    headline = control_chain.headline(art.doc)
+    headline["orbit_within_fitted_range"] = art.doc["validity"]["orbit_within_fitted_range"]
+    summary = {"headline": headline, "riccati_solve_time_s": art.solve_time_s}
     return StageResult(artifact=art, summary=summary, outputs=(OUTPUT,))
 
 
@@ -94,7 +137,7 @@ def log(rec: Any, art: Any, cfg: Config) -> None:
 STAGE = Stage(
     name="control",
     description="Reduced dynamics along the VHC, its orbit, the transverse linearisation and the Riccati LQR",
-    version=1,
+    version=3,
     sections=("control", "vhc"),
     needs=("angles", "motion", "vhc", "model"),
     library=(

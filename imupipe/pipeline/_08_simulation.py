@@ -1,4 +1,7 @@
-"""Stage 8, simulation: the closed loop of the full nonlinear model from a perturbed start -> simulation.json."""
+"""Stage 8, simulation: the closed loop of the full nonlinear model from a perturbed start -> simulation.json.
+
+A closed loop that leaves the orbit does not fail the run: ``simulation.json`` then says ``"status":
+"diverged"`` with the reason, the time and the distance (a finding about the controller, not bad input)."""
 
 from __future__ import annotations
 
@@ -24,21 +27,22 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
         control_rate_hz=s.control_rate_hz,
         mode=s.mode,
         body_mass_kg=None if cfg.model.urdf else cfg.model.human.mass_kg,
+        allow_divergence=True,
     )
     write_json(out_dir / OUTPUT, doc)
-    keys = ("orbit_distance_initial", "orbit_distance_final", "max_abs_torque_nm", "within_capacity")
+    keys = ("status", "reason", "diverged_at_s", "distance_at_divergence", "orbit_distance_initial", "orbit_distance_final", "max_abs_torque_nm", "within_capacity")
     headline = {k: doc[k] for k in keys if k in doc}
     return StageResult(artifact=result, summary={"headline": headline}, outputs=(OUTPUT,))
 
 
 def log(rec: Any, result: Any, cfg: Config) -> None:
-    control_chain.log_simulation_result(rec, result)
+    control_chain.log_simulation_result(rec, result)  # result: None if it diverged before the first sample
 
 
 STAGE = Stage(
     name="simulation",
     description="Simulate the closed loop of the full nonlinear model (perturbed start, optional mass mismatch)",
-    version=1,
+    version=3,
     sections=("simulation", "model"),
     needs=("control",),
     library=(("imupipe.simulation", "simulate_closed_loop"),),

@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 
 @dataclass(frozen=True, eq=False)
 class ControlArtifact:
@@ -88,11 +90,20 @@ def simulate(
     control_rate_hz: float,
     mode: str = "sampled",
     body_mass_kg: float | None = None,
+    allow_divergence: bool = False,
 ) -> tuple[Any, dict[str, Any]]:
     """Closed loop of the full nonlinear model from the orbit's start offset by ``perturbation_rad`` on every
     joint, the plant's masses scaled by ``1 + mass_mismatch``; returns the result and ``simulation.json``.
-    Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only)."""
-    from imupipe.simulation import SimulationOptions, joint_capacities_nm, scaled_plant, simulate_closed_loop
+    Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only).
+    ``allow_divergence``: a closed loop that leaves the orbit is recorded (``"status": "diverged"``, the reason,
+    the time, the distance; the result is the samples up to then, or None) instead of raised."""
+    from imupipe.simulation import (
+        ClosedLoopDiverged,
+        SimulationOptions,
+        joint_capacities_nm,
+        scaled_plant,
+        simulate_closed_loop,
+    )
 
     controller = artifact.controller
     model = controller.system.model
@@ -105,10 +116,52 @@ def simulate(
     capacity = joint_capacities_nm(
         controller.actuated_joints, body_mass_kg=body_mass_kg, actuator_limit_nm=controller.torque_limit_nm
     )
-    result = simulate_closed_loop(controller, options, plant=plant, capacity_nm=capacity)
-    doc = result.to_json()
+    try:
+        result = simulate_closed_loop(controller, options, plant=plant, capacity_nm=capacity)
+    except ClosedLoopDiverged as err:
+        if not allow_divergence:
+            raise
+        doc = diverged_document(err, controller.period_s, periods, perturbation_rad, mass_mismatch, seed, mode)
+        return err.partial, _with_validity(doc, artifact.doc)
+    doc = {"status": "completed", **result.to_json()}
     doc.update({"perturbation_rad": perturbation_rad, "mass_mismatch": mass_mismatch, "seed": seed})
-    return result, doc
+    return result, _with_validity(doc, artifact.doc)
+
+
+def _with_validity(doc: dict[str, Any], control_doc: Mapping[str, Any]) -> dict[str, Any]:
+    """Carry the control stage's verdict on the orbit (inside the fitted VHC range or not) into the result."""
+    validity = control_doc.get("validity")
+    if isinstance(validity, Mapping):
+        doc["orbit_within_fitted_range"] = validity.get("orbit_within_fitted_range")
+        doc["orbit_diagnosis"] = validity.get("diagnosis")
+    return doc
+
+
+def diverged_document(err: Any, period_s: float, periods: int, perturbation_rad: float, mass_mismatch: float,
+                      seed: int, mode: str) -> dict[str, Any]:
+    """``simulation.json`` of a closed loop that left the orbit: the diagnosis in words and numbers."""
+    part = err.partial
+    doc: dict[str, Any] = {
+        "status": "diverged",
+        "reason": err.reason,
+        "message": str(err),
+        "diverged_at_s": float(err.t_s),
+        "diverged_at_periods": float(err.t_s / period_s),
+        "distance_at_divergence": float(err.distance) if np.isfinite(err.distance) else None,
+        "periods_requested": int(periods),
+        "period_s": float(period_s),
+        "mode": mode,
+    }
+    if part is not None and part.t_s.size:
+        peak = part.peak_torque_nm()
+        doc.update({
+            "orbit_distance_initial": float(part.orbit_distance[0]),
+            "orbit_distance_max_before_divergence": float(part.orbit_distance.max()),
+            "max_abs_torque_nm": float(max(peak.values())),
+            "peak_torque_nm": peak,
+        })
+    doc.update({"perturbation_rad": perturbation_rad, "mass_mismatch": mass_mismatch, "seed": seed})
+    return doc
 
 
 def log_control(rec: Any, artifact: ControlArtifact) -> None:
@@ -123,6 +176,8 @@ def log_control(rec: Any, artifact: ControlArtifact) -> None:
 def log_simulation_result(rec: Any, result: Any) -> None:
     from imupipe.viz.log import log_simulation
 
+    if result is None:
+        return
     torques = {j: result.u[:, i] for i, j in enumerate(result.actuated_joints)}
     names = result_joint_names(result)
     q = {name: result.q[:, i] for i, name in enumerate(names)}

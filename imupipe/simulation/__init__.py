@@ -2,6 +2,7 @@
 
 from imupipe.simulation.capacity import HUMAN_CAPACITY_NM_PER_KG, joint_capacities_nm, within_capacity
 from imupipe.simulation.closed_loop import (
+    ClosedLoopDiverged,
     ClosedLoopResult,
     SimulationOptions,
     initial_state,
@@ -11,6 +12,7 @@ from imupipe.simulation.plant import scaled_plant
 
 __all__ = [
     "HUMAN_CAPACITY_NM_PER_KG",
+    "ClosedLoopDiverged",
     "ClosedLoopResult",
     "SimulationOptions",
     "initial_state",

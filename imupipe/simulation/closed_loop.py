@@ -141,6 +141,20 @@ class ClosedLoopResult:
         }
 
 
+class ClosedLoopDiverged(SimulationError):
+    """The closed loop left the orbit (distance above the bound, non-finite state, or the controller's domain).
+
+    Attributes:
+        t_s: Time of the failure [s]; distance: distance to the orbit there (eq. 4.30; inf if non-finite);
+        reason: what happened, in words; partial: the samples up to the failure (None before the first one).
+    """
+
+    def __init__(self, message: str, *, t_s: float, distance: float, reason: str,
+                 partial: ClosedLoopResult | None) -> None:
+        super().__init__(message)
+        self.t_s, self.distance, self.reason, self.partial = float(t_s), float(distance), reason, partial
+
+
 class _OrbitPolygon:
     """The orbit in the full state space ``(q*, qd*)`` as a polygon, for eq. (4.30)."""
 
@@ -233,16 +247,38 @@ def simulate_closed_loop(
 
     if opts.mode == "continuous":
         xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt)
-    rows_x, rows_u, rows_tau, rows_xp, rows_d = [], [], [], [], []
+    rows_x: list[np.ndarray] = []
+    rows_u: list[np.ndarray] = []
+    rows_tau: list[float] = []
+    rows_xp: list[np.ndarray] = []
+    rows_d: list[float] = []
+    caps = capacity_nm or {j: float(c) for j, c in zip(controller.actuated_joints, controller.torque_limit_nm,
+                                                      strict=True)}
+
+    def partial() -> ClosedLoopResult | None:
+        """The samples so far (for a diagnosis of a divergence)."""
+        if not rows_x:
+            return None
+        xa = np.array(rows_x)
+        return ClosedLoopResult(
+            t_s=np.arange(len(rows_x)) * dt, q=xa[:, :n], qd=xa[:, n:], u=np.array(rows_u),
+            tau_s=np.array(rows_tau), x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d),
+            period_s=controller.period_s, actuated_joints=controller.actuated_joints, capacity_nm=caps)
+
     tau_prev: float | None = None
     force = np.zeros(n)
     for step in range(steps + 1):
         if opts.mode == "continuous":
             x = xs[step]
-        dist = polygon.distance(x)
-        if not np.all(np.isfinite(x)) or dist > opts.max_distance:
-            raise SimulationError(f"closed loop: distance to the orbit {dist:.3g} > {opts.max_distance:g} (or"
-                                  f" non-finite state) at t = {step * dt:.4g} s; the controller does not hold it")
+        finite = bool(np.all(np.isfinite(x)))
+        dist = polygon.distance(x) if finite else float("inf")
+        if not finite or dist > opts.max_distance:
+            raise ClosedLoopDiverged(
+                f"closed loop: distance to the orbit {dist:.3g} > {opts.max_distance:g} (or"
+                f" non-finite state) at t = {step * dt:.4g} s; the controller does not hold it",
+                t_s=step * dt, distance=dist, partial=partial(),
+                reason=(f"distance to the orbit {dist:.3g} exceeds the bound {opts.max_distance:g}" if finite
+                        else "the state became non-finite"))
         meas = x.copy()
         if opts.noise_q > 0 or opts.noise_qd > 0:
             meas += np.concatenate([rng.normal(0.0, opts.noise_q, n), rng.normal(0.0, opts.noise_qd, n)])
@@ -253,7 +289,8 @@ def simulate_closed_loop(
         try:
             out = controller.evaluate(meas[:n], meas[n:], tau_prev)
         except ImupipeError as err:
-            raise SimulationError(f"closed loop at t = {step * dt:.4g} s: {err}") from err
+            raise ClosedLoopDiverged(f"closed loop at t = {step * dt:.4g} s: {err}", t_s=step * dt, distance=dist,
+                                     reason=str(err), partial=partial()) from err
         tau_prev = out.tau_s
         rows_x.append(x)
         rows_u.append(out.u)
@@ -270,8 +307,6 @@ def simulate_closed_loop(
             k4 = f(x + h * k3, force)
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
     xs = np.array(rows_x)
-    caps = capacity_nm or {j: float(c) for j, c in zip(controller.actuated_joints, controller.torque_limit_nm,
-                                                      strict=True)}
     return ClosedLoopResult(
         t_s=np.arange(steps + 1) * dt, q=xs[:, :n], qd=xs[:, n:], u=np.array(rows_u), tau_s=np.array(rows_tau),
         x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d), period_s=controller.period_s,

@@ -143,3 +143,40 @@ def test_finite_horizon_controller_shrinks_the_transverse_state_over_the_motion(
     norms = np.linalg.norm(result.x_perp, axis=1)
     assert result.t_s[-1] == pytest.approx(orbit.period_s, rel=1e-2)
     assert norms[-1] < 0.6 * norms[0]  # measured 0.047 -> 0.025
+
+
+def test_divergence_carries_its_time_distance_and_samples(controller):
+    from imupipe.simulation import ClosedLoopDiverged
+
+    with pytest.raises(ClosedLoopDiverged) as info:
+        simulate_closed_loop(controller, SimulationOptions(mode="sampled", periods=1,
+                                                           initial_offset=(0.0, 0.5, 0.0, 0.0)))
+    err = info.value
+    assert isinstance(err, SimulationError)
+    assert err.t_s >= 0.0 and err.reason
+    assert err.partial is None or err.partial.t_s.size >= 1
+
+
+def test_the_pipeline_records_a_divergence_instead_of_failing(controller):
+    from imupipe.pipeline import control_chain
+
+    art = control_chain.ControlArtifact(controller=controller, doc={}, solve_time_s=0.0)
+    _, doc = control_chain.simulate(art, periods=1, perturbation_rad=0.5, mass_mismatch=0.0, seed=0,
+                                    control_rate_hz=1000.0, allow_divergence=True)
+    assert doc["status"] == "diverged"
+    assert doc["reason"] and doc["diverged_at_s"] >= 0.0
+    with pytest.raises(SimulationError):
+        control_chain.simulate(art, periods=1, perturbation_rad=0.5, mass_mismatch=0.0, seed=0,
+                               control_rate_hz=1000.0)
+    _, ok = control_chain.simulate(art, periods=1, perturbation_rad=0.0, mass_mismatch=0.0, seed=0,
+                                   control_rate_hz=1000.0)
+    assert ok["status"] == "completed"
+
+
+def test_the_wide_integral_is_zero_at_the_orbit_start_and_converged(controller):
+    orbit = controller.system.orbit
+    integral = controller.integral_of_motion
+    assert integral.series_tail <= max(10 * orbit.integral.series_tail, 1e-12)
+    assert abs(controller.integral(orbit.theta0, orbit.thetadot0)) < 1e-9
+    values = [abs(controller.integral(a, b)) for a, b in zip(orbit.theta, orbit.thetadot, strict=True)]
+    assert max(values) < 1e-6
