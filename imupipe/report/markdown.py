@@ -148,7 +148,24 @@ def diagnostics(
                 f"- The closed loop of the transverse dynamics is {verdict}: largest multiplier "
                 f"{max(closed):.3g} (generator {control.get('generator')}, period {_num(control.get('period_s'))} s)."
             )
-    if sim:
+    mod = h.get("model", {})
+    if "zmp_margin_min_m" in mod:
+        out.append(
+            f"- Balance along the recorded motion (balance.json): minimum ZMP margin "
+            f"{_num(mod.get('zmp_margin_min_m'))} m, {mod.get('falling_risk_intervals')} falling-risk interval(s) "
+            "(the seat counts as support during the seated rests only, so transitions that start or end on the "
+            f"seat show up here); admittance loop passive: {mod.get('admittance_passive')} (admittance.json)."
+        )
+    validity = (control or {}).get("validity") or {}
+    if validity.get("orbit_within_fitted_range") is False and validity.get("diagnosis"):
+        out.append(f"- The orbit is not the recorded motion: {validity['diagnosis']}.")
+    if sim and sim.get("status") == "diverged":
+        out.append(
+            f"- The closed loop diverged: started {_num(sim.get('orbit_distance_initial'))} off the orbit, "
+            f"{sim.get('reason')} at t = {_num(sim.get('diverged_at_s'))} s "
+            f"({_num(sim.get('diverged_at_periods'))} periods); peak torque {_num(sim.get('max_abs_torque_nm'))} N m."
+        )
+    elif sim:
         out.append(
             f"- Simulated from {_num(sim.get('orbit_distance_initial'))} off the orbit, the distance is "
             f"{_num(sim.get('orbit_distance_final'))} after {sim.get('periods')} periods; peak torque "
