@@ -102,6 +102,29 @@ def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -
     }
 
 
+def recorded_check(reduced: Any, model: Any, gen: str, angles: Any, motion: Any, kind: str) -> list[dict[str, Any]]:
+    """Per recorded phase of ``kind``: the reduced dynamics from the recorded start against the recorded
+    generator, and the passive-joint torque the recorded motion needs (inverse dynamics)."""
+    from imupipe.dynamics.recorded import passive_torque, reduced_vs_recorded
+
+    t = np.asarray(angles.time_s, dtype=float)
+    joints = list(model.joint_names)
+    stack = lambda d: np.column_stack([np.asarray(d[j], dtype=float) for j in joints])  # noqa: E731
+    q, qd, qdd = stack(angles.q), stack(angles.qd), stack(angles.qdd)
+    g = joints.index(gen)
+    out = []
+    for p in (p for p in motion.choice.phases if p.kind == kind):
+        sl = slice(p.start_index, p.end_index + 1)
+        ok = np.all(np.isfinite(q[sl]) & np.isfinite(qd[sl]) & np.isfinite(qdd[sl]), axis=1)
+        if ok.sum() < 3:
+            continue
+        entry: dict[str, Any] = {"start_s": float(t[sl][0]), "end_s": float(t[sl][-1])}
+        entry["reduced_dynamics"] = reduced_vs_recorded(reduced, t[sl][ok], q[sl, g][ok], qd[sl, g][ok])
+        entry["passive_torque"] = passive_torque(model, q[sl][ok], qd[sl][ok], qdd[sl][ok])
+        out.append(entry)
+    return out
+
+
 def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     c = cfg.control
     model = inputs["model"]
@@ -123,6 +146,9 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     )
     art.doc["phase"] = c.phase
     art.doc["validity"] = orbit_validity(art.controller, theta_range, theta0_given=c.theta0_rad is not None)
+    art.doc["recorded"] = recorded_check(
+        art.controller.system.orbit.reduced, model, gen, inputs["angles"], inputs["motion"], c.phase
+    )
     write_json(out_dir / OUTPUT, art.doc)
     headline = control_chain.headline(art.doc)
     headline["orbit_within_fitted_range"] = art.doc["validity"]["orbit_within_fitted_range"]
@@ -137,7 +163,7 @@ def log(rec: Any, art: Any, cfg: Config) -> None:
 STAGE = Stage(
     name="control",
     description="Reduced dynamics along the VHC, its orbit, the transverse linearisation and the Riccati LQR",
-    version=3,
+    version=4,
     sections=("control", "vhc"),
     needs=("angles", "motion", "vhc", "model"),
     library=(
