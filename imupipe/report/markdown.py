@@ -156,6 +156,16 @@ def diagnostics(
             "(the seat counts as support during the seated rests only, so transitions that start or end on the "
             f"seat show up here); admittance loop passive: {mod.get('admittance_passive')} (admittance.json)."
         )
+    recorded = (control or {}).get("recorded") or []
+    if recorded:
+        peak = max(r["passive_torque"]["peak_abs_nm"] for r in recorded)
+        errs = [r["reduced_dynamics"]["rms_error_rad"] for r in recorded if r["reduced_dynamics"]["rms_error_rad"]]
+        out.append(
+            f"- Recorded {(control or {}).get('phase')} phases ({len(recorded)}): the passive "
+            f"{recorded[0]['passive_torque']['joint']} would need up to {peak:.4g} N m for the recorded motion; "
+            f"the reduced dynamics from the recorded start depart from the recorded generator by "
+            f"{(max(errs) if errs else float('nan')):.3g} rad RMS at worst."
+        )
     validity = (control or {}).get("validity") or {}
     if validity.get("orbit_within_fitted_range") is False and validity.get("diagnosis"):
         out.append(f"- The orbit is not the recorded motion: {validity['diagnosis']}.")
