@@ -73,6 +73,10 @@ def log_fusion(rec: Any, fusion: Any) -> None:
         std = getattr(s, "attitude_std_rad", None)
         if std is not None:
             _scalars(rec, paths.fusion_std(dev), t, np.asarray(std), _AXES)
+        acc_flag, mag_flag = getattr(s, "acc_flag", None), getattr(s, "mag_flag", None)
+        if acc_flag is not None and mag_flag is not None:
+            flags = np.column_stack([np.asarray(acc_flag, dtype=float), np.asarray(mag_flag, dtype=float)])
+            _scalars(rec, paths.fusion_gating(dev), t, flags, ["acc", "mag"])
 
 
 def _sensor_items(fusion: Any) -> list[tuple[str, Any]]:

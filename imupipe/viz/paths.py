@@ -5,6 +5,7 @@
     /raw/<sensor>/{acc,gyr,mag}          ingest: raw signals per sensor (time series)
     /fusion/<sensor>/orientation         fusion: sensor -> world rotation (3D frame)
     /fusion/<sensor>/attitude_std        fusion: 1-sigma attitude error [rad]
+    /fusion/<sensor>/gating              fusion: acc / mag update flags (0 no sample, 1 used, 2 gated)
     /kinematics/<coord>                  angles: q of every joint and segment [rad]
     /body/recorded, /body/vhc            stick figure of the 4-segment model (recorded, rebuilt from the VHC)
     /vhc/<coord>/data, /vhc/<coord>/fit  vhc: q_j against theta, measured points and fitted curves
@@ -47,6 +48,11 @@ def fusion_orientation(sensor: str) -> str:
 
 def fusion_std(sensor: str) -> str:
     return f"{FUSION}/{sensor}/attitude_std"
+
+
+def fusion_gating(sensor: str) -> str:
+    """Per-sample update flags of one sensor: 0 no sample, 1 used, 2 gated (acc and mag series)."""
+    return f"{FUSION}/{sensor}/gating"
 
 
 def kinematics(coord: str) -> str:

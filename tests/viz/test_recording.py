@@ -71,6 +71,7 @@ def test_entities_mirror_the_stages(run_dir: Path, entities: set[str]) -> None:
     status = {n: s["status"] for n, s in summary["stages"].items()}
     if status["fusion"] in ("ran", "cached"):
         assert any(e.endswith("/orientation") and e.startswith(paths.FUSION) for e in entities)
+        assert any(e.endswith("/gating") and e.startswith(paths.FUSION) for e in entities)
     if status["angles"] in ("ran", "cached"):
         assert paths.body("recorded") in entities
         assert any(e.startswith(paths.KINEMATICS + "/") for e in entities)
