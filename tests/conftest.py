@@ -1,3 +1,5 @@
+"""Session fixtures shared by the pipeline, CLI, viz and report tests: one synthetic trial and one pipeline run."""
+
 from __future__ import annotations
 
 import sys
@@ -5,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import _imupipe_runs as runs  # noqa: E402
 
