@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -70,6 +71,12 @@ class AnglesResult:
             cols[f"{name}_ddot"] = self.qdd[name]
             cols[f"{name}_std"] = self.q_std[name]
         return pd.DataFrame(cols, index=pd.Index(self.time_s, name="time_s"))
+
+    def stacked(self, names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(q, qd, qdd)`` as (N, len(names)) arrays, columns in the order of ``names`` (e.g. a model's joints)."""
+        return tuple(  # type: ignore[return-value]
+            np.column_stack([np.asarray(d[n], dtype=float) for n in names]) for d in (self.q, self.qd, self.qdd)
+        )
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary: availability, reasons, calibration residuals, static window."""

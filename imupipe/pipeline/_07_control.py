@@ -109,8 +109,7 @@ def recorded_check(reduced: Any, model: Any, gen: str, angles: Any, motion: Any,
 
     t = np.asarray(angles.time_s, dtype=float)
     joints = list(model.joint_names)
-    stack = lambda d: np.column_stack([np.asarray(d[j], dtype=float) for j in joints])  # noqa: E731
-    q, qd, qdd = stack(angles.q), stack(angles.qd), stack(angles.qdd)
+    q, qd, qdd = angles.stacked(joints)
     g = joints.index(gen)
     out = []
     for p in (p for p in motion.choice.phases if p.kind == kind):

@@ -44,8 +44,7 @@ def balance_document(model: Any, angles: Any, motion: Any, cfg: Config) -> dict[
                     "unavailable": f"needs the human4 joints {list(JOINTS)} (model {names}, missing {missing})"})
         return doc
     t = np.asarray(angles.time_s, dtype=float)
-    stack = lambda d: np.column_stack([np.asarray(d[j], dtype=float) for j in JOINTS])  # noqa: E731
-    q, qd, qdd = stack(angles.q), stack(angles.qd), stack(angles.qdd)
+    q, qd, qdd = angles.stacked(JOINTS)
     ok = np.all(np.isfinite(q) & np.isfinite(qd) & np.isfinite(qdd), axis=1)
     seated = np.zeros(t.size, dtype=bool)
     for p in motion.phases.of_kind("seated"):

@@ -34,3 +34,15 @@ def test_angles_csv_columns_values_and_reproducibility(tmp_path):
     ]
     np.testing.assert_allclose(table["thigh_dot"], res.qd["thigh"], atol=1e-9)
     np.testing.assert_allclose(table["knee_ddot"], res.qdd["knee"], atol=1e-9)
+
+
+def test_stacked_columns_follow_the_requested_order():
+    truth = make_truth(3)
+    res = compute_angles_from_orientations(truth.time_s, truth.quat_wxyz, truth.attitude_std)
+    names = ("hip", "ankle", "knee")
+    q, qd, qdd = res.stacked(names)
+    assert q.shape == (truth.time_s.size, 3)
+    for k, n in enumerate(names):
+        np.testing.assert_array_equal(q[:, k], res.q[n])
+        np.testing.assert_array_equal(qd[:, k], res.qd[n])
+        np.testing.assert_array_equal(qdd[:, k], res.qdd[n])
