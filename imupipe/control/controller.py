@@ -6,7 +6,7 @@ Given a full state ``(q, qd)`` of the planar model:
    Poincare section, Sec. 4.5.3), by :class:`OrbitTable` (a polygon through uniform samples, weighted distance,
    warm-started from the previous ``tau`` so it stays continuous in time);
 2. ``x_perp = [I(theta, thetad), y, yd]`` (eq. 4.59) with ``I`` the integral of motion (eq. 4.40, on a domain
-   wider than the orbit's, :func:`wide_integral`) and ``y = q_O - Phi_O(theta)`` (eq. 4.45);
+   wider than the orbit's, :func:`~imupipe.control.synthesis.wide_integral`) and ``y = q_O - Phi_O(theta)`` (eq. 4.45);
 3. ``v = K(tau) x_perp`` (eq. 4.76, ``K = -R^-1 B^T P``: the Riccati convention of :mod:`imupipe.control.riccati`),
    ``K(tau)`` interpolated linearly in a :class:`GainTable`;
 4. ``u = K(y, theta)^-1 [v - R(y, theta, yd, thetad)]`` (eq. 4.55), exactly, from Pinocchio's ``M^-1`` and
@@ -19,135 +19,18 @@ the finite-horizon solution with a terminal weight (eq. 4.70-4.72) - the same co
 
 from __future__ import annotations
 
-import time
 from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
-from numpy.polynomial import chebyshev as cheb
 
-from imupipe.control.lqr_problem import LQRProblem, PeriodicLQRProblem
-from imupipe.control.riccati import solve_finite_horizon_riccati, solve_periodic_riccati
 from imupipe.control.riccati_solution import FiniteHorizonRiccatiSolution, PeriodicRiccatiSolution
-from imupipe.dynamics.integral import IntegralOfMotion, integral_of_motion, regular_interval
+from imupipe.control.tables import ChebyshevSeries, GainTable, OrbitTable
+from imupipe.dynamics.integral import IntegralOfMotion
 from imupipe.dynamics.transverse import TransverseSystem
-from imupipe.errors import ConfigError, ModelError, SimulationError
+from imupipe.errors import ModelError, SimulationError
 
-
-@dataclass(frozen=True)
-class OrbitTable:
-    """The orbit ``(theta*(tau), thetad*(tau))`` sampled on a uniform grid, for the projection ``tau(x)``.
-
-    Attributes:
-        t_s: Grid ``(N,)`` [s] from 0 to ``period_s`` (for a periodic orbit the last point closes the curve).
-        theta: ``theta*`` at the grid [rad], (N,).
-        thetadot: ``thetad*`` at the grid [rad/s], (N,).
-        weights: ``(w_theta, w_thetad)`` of the weighted distance [1/rad^2, s^2/rad^2].
-        periodic: True for a closed orbit (``tau`` is taken modulo the period in the warm start).
-    """
-
-    t_s: np.ndarray
-    theta: np.ndarray
-    thetadot: np.ndarray
-    weights: tuple[float, float]
-    periodic: bool
-
-    @staticmethod
-    def from_samples(t_s: np.ndarray, theta: np.ndarray, thetadot: np.ndarray, periodic: bool) -> OrbitTable:
-        """Table with the default weights ``1 / half-range^2`` of each phase-plane axis."""
-        s_th = max(0.5 * float(np.ptp(theta)), 1e-6)
-        s_thd = max(0.5 * float(np.ptp(thetadot)), 1e-6)
-        return OrbitTable(np.asarray(t_s, float), np.asarray(theta, float), np.asarray(thetadot, float),
-                          (1.0 / s_th**2, 1.0 / s_thd**2), periodic)
-
-    @property
-    def period_s(self) -> float:
-        return float(self.t_s[-1] - self.t_s[0])
-
-    def segment_projections(self, theta: float, thetadot: float) -> tuple[np.ndarray, np.ndarray]:
-        """Weighted squared distance ``(N-1,)`` to every segment and the ``tau`` [s] of each foot point."""
-        w0, w1 = self.weights
-        d0, d1 = np.diff(self.theta), np.diff(self.thetadot)
-        e0, e1 = theta - self.theta[:-1], thetadot - self.thetadot[:-1]
-        den = np.maximum(w0 * d0 * d0 + w1 * d1 * d1, 1e-300)
-        s = np.clip((w0 * e0 * d0 + w1 * e1 * d1) / den, 0.0, 1.0)
-        r0, r1 = e0 - s * d0, e1 - s * d1
-        dist2 = w0 * r0 * r0 + w1 * r1 * r1
-        tau = self.t_s[:-1] + s * np.diff(self.t_s)
-        return dist2, tau
-
-    def project(self, theta: float, thetadot: float, tau_prev: float | None = None,
-                window_s: float | None = None) -> float:
-        """``tau`` [s] of the orbit point nearest to ``(theta, thetad)`` (Sec. 4.5.3).
-
-        Args:
-            theta: Generator angle [rad].
-            thetadot: Generator velocity [rad/s].
-            tau_prev: Warm start: the previous ``tau`` [s]; the search keeps to segments within ``window_s``
-                of it (modulo the period for a closed orbit), so ``tau`` stays continuous in time where the
-                orbit comes close to itself. None searches the whole orbit (what the exported C does).
-            window_s: Half-width of the warm-start window [s]; default a quarter of the period.
-        """
-        dist2, tau = self.segment_projections(theta, thetadot)
-        if tau_prev is not None:
-            half = 0.25 * self.period_s if window_s is None else window_s
-            gap = np.abs(tau - tau_prev)
-            if self.periodic:
-                gap = np.minimum(gap, self.period_s - gap)
-            dist2 = np.where(gap <= half, dist2, np.inf)
-        return float(tau[int(np.argmin(dist2))])
-
-
-@dataclass(frozen=True)
-class GainTable:
-    """``K(tau)`` (eq. 4.76) on a uniform grid, linear interpolation, ``v = K(tau) x_perp``.
-
-    Attributes:
-        t_s: Uniform grid ``(N,)`` [s] from 0 to the period/duration.
-        gains: ``K`` at the grid, ``(N, m, k)`` (m inputs, k = 2n - 1 transverse states).
-    """
-
-    t_s: np.ndarray
-    gains: np.ndarray
-
-    def __call__(self, tau: float) -> np.ndarray:
-        """``K(tau)`` ``(m, k)``; ``tau`` is clipped to the grid."""
-        t = self.t_s
-        h = (t[-1] - t[0]) / (t.size - 1)
-        s = (min(max(float(tau), float(t[0])), float(t[-1])) - t[0]) / h
-        j = min(int(np.floor(s)), t.size - 2)
-        w = s - j
-        return (1.0 - w) * self.gains[j] + w * self.gains[j + 1]
-
-    def flat_values(self) -> np.ndarray:
-        """The gains as one row per grid point, entries ``K[i, j]`` row-major: ``(N, m k)``."""
-        return self.gains.reshape(self.gains.shape[0], -1)
-
-
-@dataclass(frozen=True)
-class ChebyshevSeries:
-    """``f(x) = sum_k c_k T_k(a + b x)`` (the integral's series, in a form casadi can also evaluate).
-
-    Attributes:
-        coefficients: ``c_k`` (K,).
-        offset: ``a`` of the affine map of the domain onto ``[-1, 1]``.
-        scale: ``b`` of the map.
-    """
-
-    coefficients: np.ndarray
-    offset: float
-    scale: float
-
-    @staticmethod
-    def from_numpy(series: cheb.Chebyshev) -> ChebyshevSeries:
-        off, scl = series.mapparms()
-        return ChebyshevSeries(np.asarray(series.coef, float), float(off), float(scl))
-
-    def __call__(self, x: float) -> float:
-        """``f(x)``; ``x`` mapped into ``[-1, 1]`` (clipped: the caller checks the domain)."""
-        u = min(max(self.offset + self.scale * x, -1.0), 1.0)
-        k = np.arange(self.coefficients.size)
-        return float(np.cos(k * np.arccos(u)) @ self.coefficients)
+__all__ = ["ChebyshevSeries", "ControlOutput", "GainTable", "OrbitTable", "TransverseController"]
 
 
 @dataclass(frozen=True)
@@ -187,7 +70,7 @@ class TransverseController:
         riccati_solve_time_s: Wall time of the Riccati solve [s].
         Q: State weight (2n-1, 2n-1); R: input weight (n-1, n-1).
         integral_of_motion: ``I(.; theta0, thetad0)`` (eq. 4.40) on a domain wider than the orbit's own (see
-            :func:`wide_integral`), so perturbed states keep a transverse coordinate.
+            :func:`~imupipe.control.synthesis.wide_integral`), so perturbed states keep a transverse coordinate.
     """
 
     system: TransverseSystem
@@ -342,140 +225,13 @@ class TransverseController:
         return np.linalg.eigvals(self.monodromy(False))
 
 
-@dataclass(frozen=True, eq=False)
-class ControllerProblem:
-    """Everything :func:`synthesise_controller` needs (build it with :func:`build_controller_problem`).
-
-    Attributes:
-        system: The transverse linearisation.
-        Q: Weight on ``x_perp`` (2n-1, 2n-1); R: weight on ``v`` (n-1, n-1) (eq. 4.70).
-        terminal_weight: ``P(T)`` for a finite motion (2n-1, 2n-1) (eq. 4.70); ignored for a closed orbit.
-        torque_limit_nm: Saturation per actuated joint (n-1,).
-        table_points: Samples of the orbit and gain tables over ``[0, T]``.
-        tol: Riccati accuracy (relative).
-    """
-
-    system: TransverseSystem
-    Q: np.ndarray
-    R: np.ndarray
-    terminal_weight: np.ndarray
-    torque_limit_nm: np.ndarray
-    table_points: int
-    tol: float
-
-    @property
-    def kind(self) -> str:
-        return "periodic" if self.system.orbit.kind == "periodic" else "finite_horizon"
+_MOVED = {"ControllerProblem", "build_controller_problem", "synthesise_controller", "wide_integral"}
 
 
-def _diag(name: str, values: object, size: int) -> np.ndarray:
-    raw = np.atleast_1d(np.asarray(values, float))
-    arr = np.diag(raw) if raw.ndim == 1 and raw.size == size else raw
-    if arr.shape != (size, size) or not np.all(np.isfinite(arr)):
-        raise ConfigError(f"lqr.{name}: expected {size} finite diagonal weights (or a {size}x{size} matrix),"
-                          f" got shape {raw.shape}")
-    return arr
+def __getattr__(name: str) -> object:
+    # These lived here until the split into tables/controller/synthesis; old imports keep working.
+    if name in _MOVED:
+        from imupipe.control import synthesis
 
-
-def build_controller_problem(
-    system: TransverseSystem,
-    q_weights: object,
-    r_weights: object,
-    *,
-    terminal_weight: object | None = None,
-    torque_limit_nm: object | None = None,
-    table_points: int = 401,
-    tol: float = 1e-8,
-) -> ControllerProblem:
-    """Validate the weights and limits for ``system``.
-
-    Args:
-        system: Transverse linearisation along a periodic or finite orbit.
-        q_weights: Diagonal (2n-1 values) or full matrix of ``Q`` on ``x_perp = [I, y, yd]``.
-        r_weights: Diagonal (n-1 values) or full matrix of ``R`` on ``v``.
-        terminal_weight: ``P(T)`` for a finite motion; default ``Q``.
-        torque_limit_nm: Scalar or one value per actuated joint [N m]; None = no saturation.
-        table_points: Uniform samples of the orbit/gain tables (>= 16; 401 is ~3 ms apart for T = 1.4 s).
-        tol: Relative accuracy of the Riccati solve.
-    """
-    k, m = system.n_states, system.n_inputs
-    q, r = _diag("Q", q_weights, k), _diag("R", r_weights, m)
-    s = q if terminal_weight is None else _diag("terminal_weight", terminal_weight, k)
-    lim = np.full(m, np.inf) if torque_limit_nm is None else np.asarray(torque_limit_nm, float) * np.ones(m)
-    if lim.shape != (m,) or np.any(~(lim > 0)):
-        raise ConfigError(f"control.torque_limit_nm: expected a positive value or {m} of them, got {torque_limit_nm}")
-    if table_points < 16:
-        raise ConfigError(f"control.table_points: expected >= 16, got {table_points}")
-    return ControllerProblem(system, q, r, s, lim, int(table_points), float(tol))
-
-
-def _alpha_keeps_sign(system: TransverseSystem, lo: float, hi: float, step: float = 2e-4) -> bool:
-    """True when alpha keeps the sign it has at theta0 on a grid of ``[lo, hi]`` at most ``step`` apart [rad].
-
-    A coarse scan (:func:`~imupipe.dynamics.integral.regular_interval`) misses a pair of close zeros of alpha
-    (a thin sliver where alpha dips through zero and back, e.g. where an extrapolated VHC winds a joint round).
-    """
-    reduced, theta0 = system.orbit.reduced, system.orbit.theta0
-    a0 = np.sign(reduced.alpha(theta0))
-    grid = np.linspace(lo, hi, max(int(np.ceil((hi - lo) / step)) + 1, 2))
-    return all(np.sign(reduced.alpha(float(t))) == a0 for t in grid)
-
-
-def wide_integral(system: TransverseSystem, margin: float = 1.0) -> IntegralOfMotion:
-    """The orbit's integral of motion on ``[min - m w, max + m w]`` (``w`` the orbit's theta range), kept to at
-    most half-way to the nearest ``alpha = 0`` (a pole of ``beta/alpha``, ``gamma/alpha``).
-
-    :func:`~imupipe.dynamics.orbit.integrate_orbit` builds ``I`` with a 25 % margin; a perturbed start of a
-    multi-joint model can swing further before the loop pulls it back. The wider domain is used only when alpha
-    keeps its sign on a fine grid of it and its series converge as well as the orbit's own (otherwise a pole
-    inside, or a non-converged Chebyshev series, makes ``I`` garbage even on the orbit); the margin is halved
-    until both hold, else the orbit's own integral is kept.
-    """
-    orbit = system.orbit
-    th_min, th_max = float(orbit.theta.min()), float(orbit.theta.max())
-    width = max(th_max - th_min, 1e-3)
-    lo_reg, hi_reg = regular_interval(orbit.reduced, orbit.theta0, th_min - 4 * width, th_max + 4 * width)
-    own = orbit.integral
-    tail_ok = max(10.0 * own.series_tail, 1e-12)
-    m = margin
-    for _ in range(4):
-        lo = th_min - min(m * width, 0.5 * (th_min - lo_reg))
-        hi = th_max + min(m * width, 0.5 * (hi_reg - th_max))
-        if lo >= own.domain[0] and hi <= own.domain[1]:
-            return own
-        if _alpha_keeps_sign(system, lo, hi):
-            wide = integral_of_motion(orbit.reduced, orbit.theta0, orbit.thetadot0, (lo, hi))
-            if wide.series_tail <= tail_ok:
-                return wide
-        m *= 0.5
-    return own
-
-
-def synthesise_controller(problem: ControllerProblem) -> TransverseController:
-    """Solve the Riccati equation for ``problem`` and tabulate the orbit and ``K(tau)`` (eq. 4.70-4.76).
-
-    Raises:
-        NotStabilisableError: the periodic pair ``(A, B)`` is not stabilisable (from the solver).
-        RiccatiNotConverged: the requested accuracy is not reached (from the solver).
-    """
-    system = problem.system
-    period = system.period_s
-    start = time.perf_counter()
-    riccati: PeriodicRiccatiSolution | FiniteHorizonRiccatiSolution
-    if problem.kind == "periodic":
-        lqr: LQRProblem = PeriodicLQRProblem(system.A, system.B, problem.Q, problem.R, period=period)
-        riccati = solve_periodic_riccati(lqr, tol=problem.tol)  # type: ignore[arg-type]
-    else:
-        lqr = LQRProblem(system.A, system.B, problem.Q, problem.R)
-        riccati = solve_finite_horizon_riccati(lqr, problem.terminal_weight, t0=0.0, tf=period, tol=problem.tol)
-    elapsed = time.perf_counter() - start
-    t = np.linspace(0.0, period, problem.table_points)
-    gains = riccati.K(t)
-    if problem.kind == "periodic":
-        gains[-1] = gains[0]
-    states = np.array([system.orbit.state(float(ti))[:2] for ti in t])
-    if problem.kind == "periodic":
-        states[-1] = states[0]
-    table = OrbitTable.from_samples(t, states[:, 0], states[:, 1], problem.kind == "periodic")
-    return TransverseController(system, problem.kind, table, GainTable(t, gains), problem.torque_limit_nm,
-                                riccati, elapsed, problem.Q, problem.R, wide_integral(system))
+        return getattr(synthesis, name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -27,8 +27,9 @@ import numpy as np
 import pinocchio as pin
 
 from imupipe.control.codegen import CExport, CompiledFunction, compile_shared, export_c
-from imupipe.control.controller import ChebyshevSeries, TransverseController
+from imupipe.control.controller import TransverseController
 from imupipe.control.symbolic import symbolic_dynamics
+from imupipe.control.tables import ChebyshevSeries
 from imupipe.errors import ModelError
 
 

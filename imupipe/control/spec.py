@@ -27,7 +27,8 @@ from typing import Any
 
 import numpy as np
 
-from imupipe.control.controller import TransverseController, build_controller_problem, synthesise_controller
+from imupipe.control.controller import TransverseController
+from imupipe.control.synthesis import build_controller_problem, synthesise_controller
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
@@ -127,6 +128,7 @@ def control_document(controller: TransverseController, *, residual_points: int =
         "generator": system.vhc.generator,
         "passive_joint": system.model.passive_joint,
         "actuated_joints": list(controller.actuated_joints),
+        "vhc_polynomials": {j: [_num(c) for c in cs] for j, cs in system.vhc.polynomials().items()},
         "theta0": _num(system.orbit.theta0),
         "thetadot0": _num(system.orbit.thetadot0),
         "Q_diag": [_num(x) for x in np.diag(controller.Q)],

@@ -63,35 +63,49 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
 
 
 def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -> dict[str, Any]:
-    """Where the orbit lies against the fitted VHC: the fitted generator range, the zeros of alpha in it, the
-    orbit's range and the fraction of it outside the data (a polynomial VHC extrapolated beyond its fit is not
-    the recorded motion), with a sentence saying what that means."""
-    orbit = controller.system.orbit
-    reduced = orbit.reduced
+    """Where the orbit lies against the fitted VHC: the fitted generator range, the zeros of alpha in it (and
+    whether any rate passes them, :mod:`imupipe.dynamics.singular`), the same for every other choice of passive
+    joint, the orbit's range and the fraction of it outside the data (a polynomial VHC extrapolated beyond its
+    fit is not the recorded motion), with sentences saying what that means."""
+    from imupipe.dynamics.singular import describe, passive_joint_survey, singular_points
+
+    system = controller.system
+    orbit = system.orbit
     lo, hi = float(min(theta_range)), float(max(theta_range))
-    grid = np.linspace(lo, hi, 2001)
-    alpha = np.array([reduced.alpha(float(t)) for t in grid])
-    flips = np.nonzero(np.diff(np.sign(alpha)))[0]
-    zeros = [float(grid[i] - alpha[i] * (grid[i + 1] - grid[i]) / (alpha[i + 1] - alpha[i])) for i in flips]
+    points = singular_points(orbit.reduced, lo, hi)
+    zeros = [p.theta for p in points]
+    survey = passive_joint_survey(system.model, system.vhc, lo, hi)
     th = np.asarray(orbit.theta, float)
     outside = float(np.mean((th < lo) | (th > hi)))
     o_lo, o_hi = float(th.min()), float(th.max())
     margin = float(min(abs(z - t) for z in zeros for t in (o_lo, o_hi))) if zeros else None
     within = outside == 0.0
-    gen = controller.system.vhc.generator
+    gen = system.vhc.generator
+    passive = system.model.passive_joint
     if within:
         text = f"the orbit stays inside the fitted {gen} range"
     else:
         text = (f"the orbit ({gen} in [{o_lo:.4g}, {o_hi:.4g}] rad) lies {100 * outside:.0f} % outside the fitted"
                 f" range [{lo:.4g}, {hi:.4g}] rad: there the VHC is the cubic extrapolated, not the recorded motion,"
-                " so the orbit, its multipliers and any simulation on it are not the person's sit-to-stand")
-        if zeros:
-            text += (f"; alpha = 0 inside the fitted range at {', '.join(f'{z:.4g}' for z in zeros)} rad"
-                     " (gamma != 0 there), so no motion of the passive-ankle reduced dynamics crosses them")
+                " so the orbit, its multipliers and any simulation on it are not the person's motion")
+    if points:
+        text += "; " + describe(points, gen, passive)
+        if not all(p.passable for p in points):
+            text += (f", so no motion with a passive {passive} follows the fitted path from one end to the other"
+                     f" (a torque at the {passive} is needed there)")
+    feasible = [j for j, pts in survey.items() if all(p.passable for p in pts)]
+    others = "; ".join(describe(pts, gen, j) for j, pts in survey.items() if j != passive)
+    survey_text = (f"other passive joints: {others}. " if others else "") + (
+        f"Passive joints the whole fitted path allows: {', '.join(feasible)}" if feasible
+        else "No single passive joint allows the whole fitted path (the zeros of alpha are points of the path,"
+             " so another generator does not move them)")
     return {
         "theta_range_fitted": [lo, hi],
         "theta0_source": "control.theta0_rad" if theta0_given else "start of the fitted range",
         "alpha_zeros_in_fitted_range": zeros,
+        "singular_points": [p.to_json() for p in points],
+        "passive_joint_survey": {j: [p.to_json() for p in pts] for j, pts in survey.items()},
+        "passive_joints_allowing_the_path": feasible,
         "orbit_theta_range": [o_lo, o_hi],
         "orbit_fraction_outside_fitted_range": outside,
         "orbit_within_fitted_range": within,
@@ -99,6 +113,7 @@ def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -
         "integral_series_converged": bool(orbit.integral.is_accurate),
         "integral_series_tail": float(orbit.integral.series_tail),
         "diagnosis": text,
+        "passive_joint_diagnosis": survey_text,
     }
 
 
@@ -151,6 +166,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     write_json(out_dir / OUTPUT, art.doc)
     headline = control_chain.headline(art.doc)
     headline["orbit_within_fitted_range"] = art.doc["validity"]["orbit_within_fitted_range"]
+    headline["path_passable_with_passive"] = ",".join(art.doc["validity"]["passive_joints_allowing_the_path"]) or "none"
     summary = {"headline": headline, "riccati_solve_time_s": art.solve_time_s}
     return StageResult(artifact=art, summary=summary, outputs=(OUTPUT,))
 
@@ -162,11 +178,11 @@ def log(rec: Any, art: Any, cfg: Config) -> None:
 STAGE = Stage(
     name="control",
     description="Reduced dynamics along the VHC, its orbit, the transverse linearisation and the Riccati LQR",
-    version=4,
+    version=5,
     sections=("control", "vhc"),
     needs=("angles", "motion", "vhc", "model"),
     library=(
-        ("imupipe.control.controller", "synthesise_controller"),
+        ("imupipe.control.synthesis", "synthesise_controller"),
         ("imupipe.dynamics.transverse", "transverse_linearisation"),
         ("imupipe.dynamics.orbit", "integrate_orbit"),
     ),

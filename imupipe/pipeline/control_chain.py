@@ -44,8 +44,8 @@ def synthesise(
         SingularityError: alpha(theta) = 0 on the way (no motion passes; the message says where).
         ModelError / NotStabilisableError / RiccatiNotConverged: from the library, with their reasons.
     """
-    from imupipe.control.controller import build_controller_problem, synthesise_controller
     from imupipe.control.spec import control_document
+    from imupipe.control.synthesis import build_controller_problem, synthesise_controller
     from imupipe.dynamics.orbit import integrate_orbit
     from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
     from imupipe.dynamics.transverse import transverse_linearisation

@@ -92,6 +92,10 @@ class ClosedLoopResult:
         period_s: The orbit's period (duration) [s].
         actuated_joints: Names of the columns of ``u``.
         capacity_nm: Capacity per actuated joint [N m] (inf = unknown).
+        finite: The controller's motion is finite (rest-to-rest or to an end point), not a closed orbit. Orbital
+            stabilisation does not correct the time along the motion, so a perturbed start arrives early or
+            late, and past its end the state keeps moving (the end is not an equilibrium): the arrival (first
+            sample whose projection reaches the end) is reported beside the final sample.
     """
 
     t_s: np.ndarray
@@ -104,6 +108,7 @@ class ClosedLoopResult:
     period_s: float
     actuated_joints: tuple[str, ...]
     capacity_nm: dict[str, float]
+    finite: bool = False
 
     def _per_period(self, values: np.ndarray) -> np.ndarray:
         k = np.minimum((self.t_s / self.period_s).astype(int), int(round(self.t_s[-1] / self.period_s)) - 1)
@@ -133,11 +138,25 @@ class ClosedLoopResult:
             "orbit_distance_final": float(self.orbit_distance[-1]),
             "orbit_distance_per_period": self.distance_per_period().tolist(),
             "transverse_norm_per_period": self.transverse_norm_per_period().tolist(),
+            "transverse_norm_initial": float(np.linalg.norm(self.x_perp[0])),
+            "transverse_norm_final": float(np.linalg.norm(self.x_perp[-1])),
             "max_abs_torque_nm": float(max(peak.values())),
             "peak_torque_nm": peak,
             "rms_torque_nm": self.rms_torque_nm(),
             "capacity_nm": {j: (c if np.isfinite(c) else None) for j, c in self.capacity_nm.items()},
             "within_capacity": within_capacity(peak, self.capacity_nm),
+            **(self._arrival() if self.finite else {}),
+        }
+
+    def _arrival(self) -> dict[str, object]:
+        reached = np.nonzero(self.tau_s >= self.period_s * (1.0 - 1e-9))[0]
+        i = int(reached[0]) if reached.size else len(self.t_s) - 1
+        return {
+            "arrived": bool(reached.size),
+            "arrival_time_s": float(self.t_s[i]),
+            "arrival_delay_s": float(self.t_s[i] - self.period_s),
+            "orbit_distance_at_arrival": float(self.orbit_distance[i]),
+            "transverse_norm_at_arrival": float(np.linalg.norm(self.x_perp[i])),
         }
 
 
@@ -263,7 +282,8 @@ def simulate_closed_loop(
         return ClosedLoopResult(
             t_s=np.arange(len(rows_x)) * dt, q=xa[:, :n], qd=xa[:, n:], u=np.array(rows_u),
             tau_s=np.array(rows_tau), x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d),
-            period_s=controller.period_s, actuated_joints=controller.actuated_joints, capacity_nm=caps)
+            period_s=controller.period_s, actuated_joints=controller.actuated_joints, capacity_nm=caps,
+            finite=controller.kind != "periodic")
 
     tau_prev: float | None = None
     force = np.zeros(n)
@@ -310,4 +330,4 @@ def simulate_closed_loop(
     return ClosedLoopResult(
         t_s=np.arange(steps + 1) * dt, q=xs[:, :n], qd=xs[:, n:], u=np.array(rows_u), tau_s=np.array(rows_tau),
         x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d), period_s=controller.period_s,
-        actuated_joints=controller.actuated_joints, capacity_nm=caps)
+        actuated_joints=controller.actuated_joints, capacity_nm=caps, finite=controller.kind != "periodic")

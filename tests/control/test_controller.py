@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from imupipe.control.controller import build_controller_problem, synthesise_controller
+from imupipe.control.synthesis import build_controller_problem, synthesise_controller
 from imupipe.dynamics.chain import cart_pendulum_chain
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics

@@ -7,9 +7,9 @@ import pinocchio as pin
 import pytest
 
 from imupipe.control.codegen import time_per_call_c
-from imupipe.control.controller import build_controller_problem, synthesise_controller
 from imupipe.control.export import aligned_model, compile_controller, controller_function, export_controller
 from imupipe.control.symbolic import symbolic_dynamics
+from imupipe.control.synthesis import build_controller_problem, synthesise_controller
 from imupipe.dynamics.chain import cart_pendulum_chain
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
