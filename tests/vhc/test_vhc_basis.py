@@ -17,7 +17,8 @@ from imupipe.vhc.basis import (
     polyval_monomial,
 )
 
-coefs = st.lists(st.floats(-3, 3), min_size=1, max_size=8)
+# Subnormal coefficients have an absolute rounding floor (5e-324) that no relative bound covers.
+coefs = st.lists(st.floats(-3, 3, allow_subnormal=False), min_size=1, max_size=8)
 ranges = st.tuples(st.floats(-2.0, 1.0), st.floats(0.2, 2.0))
 
 
