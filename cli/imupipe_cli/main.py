@@ -13,7 +13,7 @@ import traceback
 from collections.abc import Sequence
 from pathlib import Path
 
-STAGES = "ingest, fusion, angles, motion, vhc, model, control, simulation, report"
+STAGES = "ingest, fusion, angles, motion, vhc, model, control, simulation, interaction, report"
 
 
 def _parser() -> argparse.ArgumentParser:

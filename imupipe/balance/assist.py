@@ -8,6 +8,7 @@ wearer's share |T~_h / T_id|; against it, it softens.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -26,6 +27,8 @@ class AssistParams:
         alpha_pos, alpha_neg: Damping change per unit torque share [N m s/rad] (alpha_p, alpha_n).
         beta_pos, beta_neg: Stiffness change per unit torque share [N m/rad] (beta_p, beta_n).
         min_damping_nms, min_stiffness_nm: Floors that keep the admittance passive when softening.
+        max_share: Cap of the torque share |T~_h / T_id| (inf: none). The ratio diverges wherever the required
+            torque crosses zero, and with it the gains of eq. 4.38-4.39; the cap bounds them by B0 + alpha max_share.
     """
 
     inertia_kg_m2: float = 0.0
@@ -39,10 +42,12 @@ class AssistParams:
     beta_neg: float = 100.0
     min_damping_nms: float = 1.0
     min_stiffness_nm: float = 1.0
+    max_share: float = math.inf
 
     def __post_init__(self) -> None:
-        if self.inertia_kg_m2 < 0 or self.min_damping_nms <= 0 or self.min_stiffness_nm < 0:
-            raise ConfigError("assist: inertia_kg_m2 >= 0, min_damping_nms > 0, min_stiffness_nm >= 0 required")
+        if self.inertia_kg_m2 < 0 or self.min_damping_nms <= 0 or self.min_stiffness_nm < 0 or self.max_share <= 0:
+            raise ConfigError("assist: inertia_kg_m2 >= 0, min_damping_nms > 0, min_stiffness_nm >= 0, max_share > 0"
+                              " required")
 
 
 def variable_gains(torque_h_nm: np.ndarray, torque_id_nm: np.ndarray, qd_des_rad_s: np.ndarray,
@@ -50,7 +55,7 @@ def variable_gains(torque_h_nm: np.ndarray, torque_id_nm: np.ndarray, qd_des_rad
     """B_v and K_v of eq. 4.38-4.39 from the intention of eq. 4.37. Arrays broadcast elementwise."""
     th = np.asarray(torque_h_nm, dtype=float)
     tid = np.asarray(torque_id_nm, dtype=float)
-    share = np.abs(th) / np.maximum(np.abs(tid), 1e-6)
+    share = np.minimum(np.abs(th) / np.maximum(np.abs(tid), 1e-6), p.max_share)
     positive = np.sign(th) == np.sign(np.asarray(qd_des_rad_s, dtype=float))
     b = np.where(positive, p.damping_pos_nms + share * p.alpha_pos, p.damping_neg_nms - share * p.alpha_neg)
     k = np.where(positive, p.stiffness_pos_nm + share * p.beta_pos, p.stiffness_neg_nm - share * p.beta_neg)

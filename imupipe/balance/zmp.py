@@ -47,6 +47,8 @@ class SupportGeometry:
         seat_front_m: x of the front edge of the seat (negative: behind the ankle).
         seat_depth_m: Depth of the seat contact behind its front edge (> 0).
         margin_threshold_m: Margins below this are reported as falling risk.
+        seat_clearance_m: Rise of the hip joint centre above its seated height at which the seat stops bearing
+            load (:mod:`imupipe.balance.seat`).
     """
 
     heel_m: float = 0.06
@@ -54,10 +56,11 @@ class SupportGeometry:
     seat_front_m: float = -0.25
     seat_depth_m: float = 0.35
     margin_threshold_m: float = 0.02
+    seat_clearance_m: float = 0.02
 
     def __post_init__(self) -> None:
-        if self.heel_m <= 0 or self.toe_m <= 0 or self.seat_depth_m <= 0:
-            raise ConfigError("balance.support: heel_m, toe_m and seat_depth_m must be > 0")
+        if self.heel_m <= 0 or self.toe_m <= 0 or self.seat_depth_m <= 0 or self.seat_clearance_m <= 0:
+            raise ConfigError("balance: heel_m, toe_m, seat_depth_m and seat_clearance_m must be > 0")
 
     def interval(self, seated: bool) -> tuple[float, float]:
         """The support interval [x_min, x_max] (the polygon's sagittal extent), with the seat while seated."""

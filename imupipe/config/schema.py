@@ -13,7 +13,13 @@ from typing import Literal
 from pydantic import Field
 
 from imupipe.config._base import _Section
-from imupipe.config.interaction import AdmittanceConfig, BalanceConfig
+from imupipe.config.interaction import (
+    AdmittanceConfig,
+    AssistConfig,
+    BalanceConfig,
+    TransparencyConfig,
+    WearerConfig,
+)
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
 
 __all__ = [
@@ -285,6 +291,16 @@ class Config(_Section):
     admittance: AdmittanceConfig = Field(
         default=AdmittanceConfig(), description="[-] Admittance loop checked for passivity (admittance.json).",
         examples=[{}],
+    )
+    wearer: WearerConfig = Field(
+        default=WearerConfig(), description="[-] The wearer as a torque source (assisted simulations).", examples=[{}]
+    )
+    assist: AssistConfig = Field(
+        default=AssistConfig(), description="[-] Assist-as-needed variable admittance (admittance.json 'loop').",
+        examples=[{}],
+    )
+    transparency: TransparencyConfig = Field(
+        default=TransparencyConfig(), description="[-] Beta sweep and inner loop (transparency.json).", examples=[{}]
     )
     viz: VizConfig = Field(default=VizConfig(), description="[-] rerun recording.", examples=[{}])
     report: ReportConfig = Field(default=ReportConfig(), description="[-] Report.", examples=[{}])

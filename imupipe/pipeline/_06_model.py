@@ -33,33 +33,25 @@ def build_model(cfg: Config, out_dir: Path | None) -> tuple[Any, tuple[str, ...]
 
 
 def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
-    from imupipe.pipeline.interaction import ADMITTANCE, BALANCE, write_interaction
-
     model, outputs = build_model(cfg, out_dir)
     names = list(model.pin_model.names[1:])
-    balance, admittance = write_interaction(model, inputs["angles"], inputs["motion"], cfg, out_dir)
     summary = {
         "headline": {
             "model": cfg.model.urdf or cfg.model.builtin,
             "joints": len(names),
             "passive": cfg.model.passive_joint,
-            "zmp_margin_min_m": balance["zmp_margin_min_m"],
-            "falling_risk_intervals": len(balance["falling_risk_intervals"]),
-            "admittance_passive": admittance["passive"],
         },
         "joints": names,
-        "balance": {k: balance[k] for k in ("zmp_margin_min_m", "falling_risk_intervals") if k in balance},
-        "admittance_passive": admittance["passive"],
     }
-    return StageResult(artifact=model, summary=summary, outputs=(*outputs, BALANCE, ADMITTANCE))
+    return StageResult(artifact=model, summary=summary, outputs=outputs)
 
 
 STAGE = Stage(
     name="model",
-    description="Build the planar model (human4 or a URDF), export it as URDF; balance and admittance checks",
-    version=2,
-    sections=("model", "balance", "admittance"),
-    needs=("angles", "motion"),
+    description="Build the planar model (human4 or a URDF), export it as URDF",
+    version=3,
+    sections=("model",),
+    needs=(),
     library=(("imupipe.dynamics.urdf", "build_human4"), ("imupipe.dynamics.urdf", "load_urdf")),
     run=run,
     input_files=input_files,

@@ -1,6 +1,6 @@
 """The pipeline layer: one module per stage, in order, plus the runner, provenance and batch.
 
-``ls imupipe/pipeline`` reads like the pipeline: ``_01_ingest`` ... ``_09_report``.
+``ls imupipe/pipeline`` reads like the pipeline: ``_01_ingest`` ... ``_10_report``.
 """
 
 from __future__ import annotations
@@ -19,6 +19,7 @@ STAGE_NAMES: tuple[str, ...] = (
     "model",
     "control",
     "simulation",
+    "interaction",
     "report",
 )
 _MODULES = {name: f"imupipe.pipeline._{i:02d}_{name}" for i, name in enumerate(STAGE_NAMES, start=1)}

@@ -47,6 +47,8 @@ class Stage:
         version: Bump when the stage's code changes its outputs: part of the cache key.
         sections: Config sections the stage reads (its slice; part of the cache key).
         needs: Upstream stages whose artifacts ``run`` reads.
+        optional: Upstream stages whose artifacts ``run`` reads when they ran (absent from ``inputs`` when they
+            were disabled, skipped or failed; the cache key says which).
         library: ``(module, attribute)`` pairs the stage calls; missing ones make it "not yet available".
         run: The stage body.
         log: Optional rerun logging of the artifact.
@@ -64,6 +66,13 @@ class Stage:
     log: LogFn | None = None
     input_files: Callable[[Config], list[Path]] = lambda cfg: []
     enabled: Callable[[Config], str | None] = lambda cfg: None
+    optional: tuple[str, ...] = ()
+
+    def upstream(self, keys: dict[str, str]) -> dict[str, str]:
+        """The upstream part of the cache key from the keys of the stages that ran (optional ones: or absent)."""
+        out = {n: keys[n] for n in self.needs}
+        out.update({n: keys.get(n, "absent") for n in self.optional})
+        return out
 
     def missing(self) -> str | None:
         """Why the stage cannot run in this installation (a library function not there yet), or None."""

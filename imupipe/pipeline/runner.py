@@ -123,11 +123,15 @@ def run_pipeline(
             key = stage_key(
                 stage.name, stage.version, {s: dump[s] for s in stage.sections}, dict(keys), files
             )
+        elif any(n not in keys for n in stage.optional):  # planned with it; it did not run
+            key = stage_key(
+                stage.name, stage.version, {s: dump[s] for s in stage.sections}, stage.upstream(keys), files
+            )
         t0 = time.perf_counter()
         result = None if force else cache.lookup(stage.name, key)
         status = "cached" if result is not None else "ran"
         if result is None:
-            inputs = {n: artifacts[n] for n in stage.needs}
+            inputs = {n: artifacts[n] for n in (*stage.needs, *stage.optional) if n in artifacts}
             if stage.name == "report":
                 inputs["records"] = tuple(records)
             try:
@@ -172,7 +176,7 @@ def stage_keys(cfg: Config) -> dict[str, str]:
     keys: dict[str, str] = {}
     for stage in stages():
         files = {str(p): sha256_file(p) for p in stage.input_files(cfg)}
-        upstream = dict(keys) if stage.name == "report" else {n: keys[n] for n in stage.needs}
+        upstream = dict(keys) if stage.name == "report" else stage.upstream(keys)
         keys[stage.name] = stage_key(
             stage.name, stage.version, {s: dump[s] for s in stage.sections}, upstream, files
         )

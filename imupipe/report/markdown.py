@@ -148,13 +148,13 @@ def diagnostics(
                 f"- The closed loop of the transverse dynamics is {verdict}: largest multiplier "
                 f"{max(closed):.3g} (generator {control.get('generator')}, period {_num(control.get('period_s'))} s)."
             )
-    mod = h.get("model", {})
-    if "zmp_margin_min_m" in mod:
+    inter = h.get("interaction", {})
+    if "zmp_margin_min_m" in inter:
         out.append(
             f"- Balance along the recorded motion (balance.json): minimum ZMP margin "
-            f"{_num(mod.get('zmp_margin_min_m'))} m, {mod.get('falling_risk_intervals')} falling-risk interval(s) "
-            "(the seat counts as support during the seated rests only, so transitions that start or end on the "
-            f"seat show up here); admittance loop passive: {mod.get('admittance_passive')} (admittance.json)."
+            f"{_num(inter.get('zmp_margin_min_m'))} m, {inter.get('falling_risk_intervals')} falling-risk "
+            "interval(s) (the seat counts as support until seat-off and from seat-on, from the hip height); "
+            f"admittance loop passive: {inter.get('admittance_passive')} (admittance.json)."
         )
     recorded = (control or {}).get("recorded") or []
     if recorded:
@@ -182,6 +182,71 @@ def diagnostics(
             f"{_num(sim.get('max_abs_torque_nm'))} N m, "
             f"{'within' if sim.get('within_capacity') else 'beyond'} the documented capacity."
         )
+    return out
+
+
+def _section_interaction(balance: Mapping[str, Any] | None, admittance: Mapping[str, Any] | None,
+                         transparency: Mapping[str, Any] | None) -> list[str]:
+    """Balance of the recorded and simulated motion, the admittance loop and the beta table."""
+    out: list[str] = []
+    if balance:
+        out += ["## Balance", ""]
+        seat = balance.get("seat") or {}
+        if seat:
+            out.append(
+                f"- seat-off at {', '.join(_num(x) for x in seat.get('seat_off_s', []))} s, seat-on at "
+                f"{', '.join(_num(x) for x in seat.get('seat_on_s', []))} s (hip joint centre "
+                f"{_num(seat.get('clearance_m'))} m above its seated height)"
+            )
+        for name in ("recorded", "simulated"):
+            b = balance.get(name) or {}
+            if b.get("reason") and b.get("zmp_margin_min_m") is None:
+                out.append(f"- {name}: {b.get('status', '')} - {b['reason']}")
+            elif b:
+                risk = balance.get("falling_risk_intervals", []) if name == "recorded" else b.get(
+                    "falling_risk_intervals", [])
+                status = f" ({b['status']})" if b.get("status") else ""
+                zmp = ", ".join(_num(v) for v in b.get("zmp_x_range_m", []))
+                out.append(
+                    f"- {name}{status}: minimum ZMP margin {_num(b.get('zmp_margin_min_m'))} m, {len(risk)} "
+                    f"falling-risk interval(s), ZMP x in [{zmp}] m" + (f"; {b['reason']}" if b.get("reason") else "")
+                )
+        out.append("")
+    loop = (admittance or {}).get("loop") or {}
+    if loop.get("status") == "simulated":
+        ph = loop.get("phase", {})
+        out += [
+            "## Admittance loop (assist as needed)",
+            "",
+            f"- along the first {ph.get('kind')} ({_num(ph.get('start_s'))}-{_num(ph.get('end_s'))} s); wearer "
+            f"share {_num(loop['wearer']['share'])}, delay {_num(loop['wearer']['delay_s'])} s, noise "
+            f"{_num(loop['wearer']['noise_nm'])} N m; the exoskeleton expects {_num(loop['inner_loop']['nominal_share'])}",
+            f"- tracking of the plan {_num(loop.get('tracking_rms_deg'))} deg RMS, of q_d + dq "
+            f"{_num(loop.get('inner_loop_rms_deg'))} deg RMS; peak dq "
+            + ", ".join(f"{j} {_num(v, 3)}" for j, v in (loop.get("peak_dq_deg") or {}).items()) + " deg",
+            f"- exoskeleton torque {_num(loop.get('interaction_rms_nm'))} N m RMS (peak "
+            f"{_num(loop.get('interaction_peak_nm'))}), corrective part {_num(loop.get('corrective_rms_nm'))} N m "
+            f"RMS; minimum ZMP margin {_num(loop.get('zmp_margin_min_m'))} m",
+            "",
+        ]
+    elif loop:
+        out += ["## Admittance loop (assist as needed)", "", f"- {loop.get('status')}: {loop.get('reason')}", ""]
+    rows = (transparency or {}).get("rows") or []
+    if rows:
+        out += [
+            "## Transparency: choosing beta (transparency.json)",
+            "",
+            "| beta | tracking [deg RMS] | exo torque [N m RMS] | corrective [N m RMS] | corrective peak [N m] "
+            "| ZMP margin min [m] |",
+            "|---|---|---|---|---|---|",
+        ]
+        for r in rows:
+            out.append(
+                f"| {_num(r['beta'], 3)} | {_num(r['tracking_rms_deg'], 3)} | {_num(r['interaction_rms_nm'], 3)} "
+                f"| {_num(r.get('corrective_rms_nm'), 3)} | {_num(r.get('corrective_peak_nm'), 3)} "
+                f"| {_num(r['zmp_margin_min_m'], 3)} |"
+            )
+        out.append("")
     return out
 
 
@@ -227,6 +292,9 @@ def write_report(out_dir: Path, stages: Mapping[str, Mapping[str, Any]], *, dpi:
     lines += _section_control(control, sim)
     if control:
         lines += [f"![multipliers]({FIG_DIR}/multipliers.png)", ""]
+    lines += _section_interaction(
+        _load(out_dir / "balance.json"), _load(out_dir / "admittance.json"), _load(out_dir / "transparency.json")
+    )
     lines += ["# Stage details", ""]
     for name, info in stages.items():
         if name != "report" and info.get("status") in ("ran", "cached"):

@@ -36,6 +36,18 @@ def default_blueprint() -> Any:
                 ),
                 name="Simulation",
             ),
+            rrb.Horizontal(
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin=f"{paths.BALANCE}/recorded/x", name="Recorded: CoM, ZMP, support [m]"),
+                    rrb.TimeSeriesView(origin=f"{paths.BALANCE}/recorded", name="Recorded: margin, risk"),
+                ),
+                rrb.Vertical(
+                    rrb.TimeSeriesView(origin=f"{paths.BALANCE}/simulated", name="Simulated closed loop"),
+                    rrb.TimeSeriesView(origin=f"{paths.INTERACTION}/beta", name="Beta sweep"),
+                    rrb.TimeSeriesView(origin=f"{paths.INTERACTION}/assist", name="Admittance loop"),
+                ),
+                name="Balance",
+            ),
         ),
         collapse_panels=True,
     )

@@ -12,6 +12,10 @@
     /control/orbit                       control: phase portrait (theta, theta_dot) with the orbit
     /control/K/<i>                       control: feedback gains K(t)
     /sim/distance, /sim/torque/<joint>, /sim/body   simulation: closed loop
+    /balance/<motion>/x/{com,zmp,support}   interaction: CoM x, ZMP (multibody, cart-table), support bounds [m]
+    /balance/<motion>/{margin,risk}      interaction: ZMP margin [m], falling risk (1) per sample
+    /interaction/beta/<metric>           interaction: the beta sweep, on the beta_permille timeline
+    /interaction/assist/{dq,corrective,wearer}/<joint>   interaction: the admittance loop (beta = 1)
 """
 
 from __future__ import annotations
@@ -22,6 +26,10 @@ ORBIT_TIME = "orbit_time"
 """Timeline along one period (or horizon) of the reference motion [s]."""
 SIM_TIME = "sim_time"
 """Timeline of the closed-loop simulation [s]."""
+BETA = "beta_permille"
+"""Sequence timeline of the beta sweep: 1000 beta (integer)."""
+ASSIST_TIME = "assist_time"
+"""Timeline of the simulated admittance loop [s] (the recording's clock along the repetition)."""
 
 RAW = "/raw"
 FUSION = "/fusion"
@@ -30,6 +38,8 @@ BODY = "/body"
 VHC = "/vhc"
 CONTROL = "/control"
 SIM = "/sim"
+BALANCE = "/balance"
+INTERACTION = "/interaction"
 
 
 def raw(sensor: str, kind: str) -> str:
@@ -90,3 +100,20 @@ def sim_torque(joint: str) -> str:
 
 def sim_body() -> str:
     return f"{SIM}/body"
+
+
+def balance(motion: str, quantity: str) -> str:
+    """``motion`` recorded or simulated; ``quantity`` com, zmp, support (under ``x/``), margin or risk."""
+    assert motion in ("recorded", "simulated"), motion
+    assert quantity in ("com", "zmp", "support", "margin", "risk"), quantity
+    sub = "x/" if quantity in ("com", "zmp", "support") else ""
+    return f"{BALANCE}/{motion}/{sub}{quantity}"
+
+
+def beta_metric(metric: str) -> str:
+    return f"{INTERACTION}/beta/{metric}"
+
+
+def assist(quantity: str, joint: str) -> str:
+    assert quantity in ("dq", "corrective", "wearer"), quantity
+    return f"{INTERACTION}/assist/{quantity}/{joint}"

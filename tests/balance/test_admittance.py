@@ -98,6 +98,20 @@ def test_variable_gains_follow_intention():
     assert k[0] > p.stiffness_pos_nm > k[1]
 
 
+def test_share_cap_bounds_the_gains_where_the_required_torque_vanishes():
+    th, tid, qd = np.array([5.0, 5.0, -5.0]), np.array([1e-9, 10.0, 1e-9]), np.array([1.0, 1.0, 1.0])
+    b_free, _ = variable_gains(th, tid, qd, AssistParams())
+    assert b_free[0] > 1e6  # the bare ratio diverges
+    p = AssistParams(max_share=2.0)
+    b, k = variable_gains(th, tid, qd, p)
+    assert b[0] == pytest.approx(p.damping_pos_nms + 2.0 * p.alpha_pos)
+    assert k[0] == pytest.approx(p.stiffness_pos_nm + 2.0 * p.beta_pos)
+    assert b[1] == b_free[1]  # below the cap nothing changes
+    assert b[2] == pytest.approx(max(p.damping_neg_nms - 2.0 * p.alpha_neg, p.min_damping_nms))
+    with pytest.raises(ConfigError):
+        AssistParams(max_share=0.0)
+
+
 @pytest.mark.parametrize("inertia", [0.0, 0.5])
 def test_admittance_step_converges_to_static_deflection(inertia):
     dq, dqd = np.zeros(1), np.zeros(1)

@@ -69,3 +69,31 @@ def test_pushed_simulation_that_falls_is_flagged():
     r = simulate_assisted(model, t, lean, qd + np.array([0.25, 0.0]), qdd, WearerModel(share=0.0, noise_nm=0.0),
                           AssistedSimParams(beta=0.0), support=SupportGeometry())
     assert r.zmp_margin_min_m < 0
+
+
+def test_inertia_scaled_inner_loop_and_its_corrective_torque():
+    """bandwidth_rad_s > 0: gains M(q) w^2, M(q) 2 zeta w; the corrective torque is the exoskeleton torque less
+    its feed-forward share of the inverse dynamics (recomputed here with RNEA)."""
+    model = _leg()
+    data = model.createData()
+    t, q, qd, qdd = _plan()
+    p = AssistedSimParams(bandwidth_rad_s=20.0, dt_s=0.002, nominal_share=0.3)
+    r = simulate_assisted(model, t, q, qd, qdd, WearerModel(share=0.5, delay_s=0.0, noise_nm=0.0), p)
+    tid = np.array([pin.rnea(model, data, r.q_des[k], np.array([np.interp(r.time_s[k], t, qd[:, j])
+                    for j in range(2)]), np.array([np.interp(r.time_s[k], t, qdd[:, j]) for j in range(2)]))
+                    for k in range(len(r.time_s))])
+    np.testing.assert_allclose(r.tau_corrective_nm, r.tau_exo_nm - 0.7 * tid, atol=1e-9)
+    # tutoring against a wearer who gives 0.2 of the inverse dynamics too much: the feedback takes it back
+    # (quasi-statically the corrective torque is minus the excess), and the plan is tracked within a few deg
+    excess = 0.2 * tid
+    late = r.time_s > 0.5
+    assert np.corrcoef(r.tau_corrective_nm[late].ravel(), -excess[late].ravel())[0, 1] > 0.9
+    assert np.degrees(r.tracking_rms_rad) < 5.0
+    assert np.all(r.dq_rad[0] == 0.0) and r.damping_nms.min() >= AssistedSimParams().assist.min_damping_nms
+
+
+def test_assisted_params_are_checked():
+    with pytest.raises(ConfigError, match="beta"):
+        AssistedSimParams(beta=1.2)
+    with pytest.raises(ConfigError, match="too coarse"):
+        AssistedSimParams(bandwidth_rad_s=300.0, dt_s=0.002)

@@ -115,3 +115,11 @@ def test_ingest_mvnx(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None
     info = json.loads(capsys.readouterr().out)
     assert info["frames"] > 0 and info["frame_rate_hz"] > 0 and info["segments"]
     assert main(["ingest", str(mvnx), "-o", str(tmp_path / "s")]) == 2
+
+
+def test_help_lists_the_stages_of_the_pipeline() -> None:
+    from imupipe_cli.main import STAGES
+
+    from imupipe.pipeline import STAGE_NAMES
+
+    assert STAGES.split(", ") == list(STAGE_NAMES)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import tomllib
 from pathlib import Path
 
@@ -108,3 +109,24 @@ def test_resolved_toml_round_trips_and_hash_is_stable(tmp_path: Path) -> None:
     assert again == cfg
     assert config_hash(again) == config_hash(cfg)
     assert config_hash(load_config(None, ["vhc.degree=5"])) != config_hash(cfg)
+
+
+@pytest.mark.parametrize(
+    ("item", "key"),
+    [
+        ("transparency.betas=[0.0, 1.5]", "transparency.betas"),
+        ("transparency.betas=[]", "transparency.betas"),
+        ("wearer.share=-0.1", "wearer.share"),
+        ("balance.seat_clearance_m=0", "balance.seat_clearance_m"),
+        ("transparency.dt_s=0.5", "transparency.dt_s"),
+    ],
+)
+def test_bad_interaction_values_name_the_key(item: str, key: str) -> None:
+    with pytest.raises(ConfigError, match=rf"key '{re.escape(key)}'") as err:
+        load_config(None, (item,))
+    assert "\n" not in str(err.value)
+
+
+def test_inner_loop_step_must_resolve_its_bandwidth() -> None:
+    with pytest.raises(ConfigError, match=r"key 'transparency'.*too coarse.*bandwidth_rad_s"):
+        load_config(None, ("transparency.bandwidth_rad_s=200",))

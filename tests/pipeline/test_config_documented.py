@@ -57,11 +57,15 @@ def _package_sources() -> str:
 def _mirrored_params() -> dict[str, set[str]]:
     """Sections passed whole to a library parameter class (``params_from``): its field names count as read."""
     from imupipe.balance.admittance import AdmittanceParams
+    from imupipe.balance.assist import AssistParams
+    from imupipe.balance.transparency import WearerModel
     from imupipe.balance.zmp import SupportGeometry
     from imupipe.fusion.params import FusionParams
     from imupipe.kinematics.params import AnglesParams
 
     return {
+        "wearer": {f.name for f in dataclasses.fields(WearerModel)},
+        "assist": {f.name for f in dataclasses.fields(AssistParams)},
         "fusion": {f.name for f in dataclasses.fields(FusionParams)},
         "calibration": {f.name for f in dataclasses.fields(AnglesParams)},
         "balance": {f.name for f in dataclasses.fields(SupportGeometry)},
@@ -100,3 +104,16 @@ def test_mirrored_defaults_equal_the_library_defaults() -> None:
 
     assert params_from(cfg.balance, SupportGeometry) == SupportGeometry()
     assert params_from(cfg.admittance, AdmittanceParams) == AdmittanceParams()
+
+
+def test_interaction_sections_build_their_library_parameters() -> None:
+    """[wearer] and [assist] are passed whole (params_from): every library field is exposed, none is extra."""
+    from imupipe.balance.assist import AssistParams
+    from imupipe.balance.transparency import WearerModel
+    from imupipe.pipeline.params import params_from
+
+    cfg = Config()
+    assert set(cfg.wearer.model_dump()) == {f.name for f in dataclasses.fields(WearerModel)}
+    assert set(cfg.assist.model_dump()) == {f.name for f in dataclasses.fields(AssistParams)}
+    assert params_from(cfg.wearer, WearerModel).share == cfg.wearer.share
+    assert params_from(cfg.assist, AssistParams).inertia_kg_m2 == cfg.assist.inertia_kg_m2

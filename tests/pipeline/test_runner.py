@@ -35,6 +35,7 @@ def test_every_stage_reports_a_status(run_dir: Path) -> None:
     allowed = {"ran", "cached", "not yet available", "skipped", "disabled"}
     assert set(st.values()) <= allowed
     assert st["control"] == "disabled" and st["simulation"] == "skipped"  # control.enabled = false
+    assert st["interaction"] in ("ran", "cached")  # the simulation is an optional input
 
 
 def test_summary_timings_and_outputs(run_dir: Path) -> None:
@@ -61,17 +62,20 @@ def test_changing_lqr_weights_changes_only_control_and_after(base_dir: Path) -> 
         runs.config(base_dir, overrides=("control.Q=[2.0, 1, 1, 1, 1, 1, 1]", "control.R=[3.0, 1, 1]"))
     )
     changed = [n for n in STAGE_NAMES if ref[n] != lqr[n]]
-    assert changed == ["control", "simulation", "report"]
+    # interaction reads the simulation when there is one (optional upstream)
+    assert changed == ["control", "simulation", "interaction", "report"]
     fit = stage_keys(runs.config(base_dir, overrides=("vhc.degree=4",)))
-    # the model stage reruns too: its balance.json uses the phases (seat support while seated)
+    # the model depends on its section only; interaction on the phases (seat support) and the simulation
     assert [n for n in STAGE_NAMES if ref[n] != fit[n]] == [
         "motion",
         "vhc",
-        "model",
         "control",
         "simulation",
+        "interaction",
         "report",
     ]
+    beta = stage_keys(runs.config(base_dir, overrides=("transparency.betas=[0.0, 1.0]",)))
+    assert [n for n in STAGE_NAMES if ref[n] != beta[n]] == ["interaction", "report"]
 
 
 def test_changed_slice_reruns_only_downstream(base_dir: Path, run_dir: Path) -> None:
@@ -117,7 +121,9 @@ def test_rerun_from_resolved_config_is_byte_identical(run_dir: Path, tmp_path: P
     out = tmp_path / "again"
     run_pipeline(cfg, out, stop_after=runs.STOP_AFTER)
     compared = 0
-    for name in ("angles.csv", "vhc.json", "control.json", "phases.json", "orientations.sto", "angles.mot"):
+    names = ("angles.csv", "vhc.json", "control.json", "phases.json", "orientations.sto", "angles.mot",
+             "balance.json", "admittance.json", "transparency.json")
+    for name in names:
         if (run_dir / name).is_file():
             assert (out / name).read_bytes() == (run_dir / name).read_bytes(), name
             compared += 1

@@ -1,4 +1,4 @@
-"""Stage 9, report: ``report.md`` with PNG figures, from the result files and the stage summaries."""
+"""Stage 10, report: ``report.md`` with PNG figures, from the result files and the stage summaries."""
 
 from __future__ import annotations
 
@@ -32,7 +32,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
 STAGE = Stage(
     name="report",
     description="Write the Markdown report with figures and diagnostics",
-    version=2,
+    version=3,
     sections=("report",),
     needs=(),
     library=(("matplotlib", "use"),),

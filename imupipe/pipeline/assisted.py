@@ -1,0 +1,121 @@
+"""The assisted sit-to-stand of the interaction stage: the beta sweep (transparency.json) and the admittance
+loop (admittance.json ``loop``), simulated along the first recorded ``control.phase`` repetition.
+
+The wearer is a torque source (``[wearer]``: a share of the inverse-dynamics torque, delayed, noisy); the
+exoskeleton supplies the rest of it plus an inner loop of bandwidth ``transparency.bandwidth_rad_s`` on
+``q_d + beta dq``, dq from the variable admittance of ``[assist]`` (eq. 4.34-4.39). beta = 1 is the admittance
+loop of §4.2; the sweep is the table a physiotherapist chooses beta from (§4.4).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any
+
+import numpy as np
+
+from imupipe.config import Config
+from imupipe.conventions import JOINTS
+from imupipe.pipeline.params import params_from
+
+
+def _finite(x: Any) -> float | None:
+    x = float(x)
+    return x if np.isfinite(x) else None
+
+
+def _range(a: np.ndarray) -> list[float | None]:
+    a = np.asarray(a, dtype=float)
+    if not np.isfinite(a).any():
+        return [None, None]
+    return [_finite(np.nanmin(a)), _finite(np.nanmax(a))]
+
+
+@dataclass(frozen=True)
+class AssistTrack:
+    """The admittance loop (beta = 1) for the recording: arrays (N, n) on ``time_s``."""
+
+    time_s: np.ndarray
+    joints: tuple[str, ...]
+    dq_rad: np.ndarray
+    corrective_nm: np.ndarray
+    wearer_nm: np.ndarray
+
+
+def assisted_documents(model: Any, angles: Any, motion: Any, seat: Any,
+                       cfg: Config) -> tuple[dict[str, Any], dict[str, Any], tuple[dict[str, Any], ...],
+                                             AssistTrack | None]:
+    """(transparency.json, admittance.json ``loop``, sweep rows, the loop's series) along the first repetition.
+
+    ``seat``: the recorded :class:`~imupipe.balance.seat.SeatContact` (None: no human4 balance, nothing simulated).
+    """
+    from imupipe.balance.assist import AssistParams
+    from imupipe.balance.transparency import AssistedSimParams, WearerModel, simulate_assisted, sweep_row
+    from imupipe.balance.zmp import SupportGeometry
+
+    tc = cfg.transparency
+    if not tc.enabled:
+        return {"status": "disabled", "reason": "transparency.enabled = false"}, \
+            {"status": "disabled", "reason": "transparency.enabled = false"}, (), None
+    kind = cfg.control.phase
+    reps = motion.phases.of_kind(kind) if seat is not None else ()
+    if not reps:
+        why = "needs the human4 joints" if seat is None else f"no {kind} phase was found (control.phase)"
+        return {"status": "unavailable", "reason": why}, {"status": "unavailable", "reason": why}, (), None
+    rep = reps[0]
+    s = slice(rep.start_index, rep.end_index + 1)
+    t = np.asarray(angles.time_s, dtype=float)[s]
+    q, qd, qdd = (np.nan_to_num(a[s]) for a in angles.stacked(JOINTS))
+    wearer = params_from(cfg.wearer, WearerModel)
+    base = AssistedSimParams(nominal_share=tc.nominal_share, dt_s=tc.dt_s, assist=params_from(cfg.assist, AssistParams),
+                             bandwidth_rad_s=tc.bandwidth_rad_s, damping_ratio=tc.damping_ratio)
+    support = params_from(cfg.balance, SupportGeometry)
+    on_seat = seat.contact[s].astype(float)
+    results = {b: simulate_assisted(model.pin_model, t, q, qd, qdd, wearer, replace(base, beta=b), support, on_seat)
+               for b in sorted({*tc.betas, 1.0})}
+    rows = tuple(
+        {k: (_finite(v) if isinstance(v, float) else v) for k, v in sweep_row(b, results[b]).items()}
+        for b in tc.betas
+    )
+    setting = {
+        "phase": {"kind": kind, "repetition": 1, "start_s": rep.start_s, "end_s": rep.end_s},
+        "wearer": cfg.wearer.model_dump(),
+        "inner_loop": {"bandwidth_rad_s": tc.bandwidth_rad_s, "damping_ratio": tc.damping_ratio,
+                       "nominal_share": tc.nominal_share, "dt_s": tc.dt_s},
+    }
+    transparency = {
+        "status": "simulated", **setting,
+        "columns": {
+            "beta": "[-] transparency (0: tutoring, the exoskeleton imposes the plan; 1: transparent)",
+            "tracking_rms_deg": "[deg] RMS of q - q_plan over all joints",
+            "interaction_rms_nm": "[N m] RMS of the exoskeleton torque (feed-forward share + feedback)",
+            "interaction_peak_nm": "[N m] peak |exoskeleton torque|",
+            "corrective_rms_nm": "[N m] RMS of its feedback part (the torque that overrides the wearer)",
+            "corrective_peak_nm": "[N m] peak |feedback torque|",
+            "zmp_margin_min_m": "[m] minimum ZMP margin (seat as support while the recorded hip is on it)",
+        },
+        "rows": list(rows),
+    }
+    r = results[1.0]
+    if r.dq_rad is None or r.q_des is None or r.tau_corrective_nm is None or r.damping_nms is None \
+            or r.stiffness_nm is None:
+        raise TypeError("simulate_assisted returned no series")  # the library always fills them
+    inner = r.q - (r.q_des + r.dq_rad)
+    loop = {
+        "status": "simulated", "beta": 1.0, **setting,
+        "law": "M_d dq'' + B_v dq' + K_v dq = T~_h (eq. 4.34, variable B_v, K_v of eq. 4.37-4.39); "
+               "the inner loop tracks q_d + dq",
+        "assist": {k: (_finite(v) if isinstance(v, float) else v) for k, v in cfg.assist.model_dump().items()},
+        "tracking_rms_deg": _finite(np.degrees(r.tracking_rms_rad)),
+        "inner_loop_rms_deg": _finite(np.degrees(np.sqrt(np.mean(inner**2)))),
+        "peak_dq_deg": {j: _finite(np.degrees(np.max(np.abs(r.dq_rad[:, i])))) for i, j in enumerate(JOINTS)},
+        "interaction_rms_nm": _finite(r.interaction_rms_nm),
+        "interaction_peak_nm": _finite(r.interaction_peak_nm),
+        "corrective_rms_nm": _finite(np.sqrt(np.mean(r.tau_corrective_nm**2))),
+        "wearer_torque_rms_nm": _finite(np.sqrt(np.mean(r.tau_wearer_nm**2))),
+        "damping_range_nms": _range(r.damping_nms),
+        "stiffness_range_nm": _range(r.stiffness_nm),
+        "zmp_margin_min_m": _finite(r.zmp_margin_min_m),
+    }
+    track = AssistTrack(r.time_s, JOINTS, r.dq_rad, r.tau_corrective_nm, r.tau_wearer_nm)
+    return transparency, loop, rows, track
