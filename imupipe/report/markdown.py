@@ -169,6 +169,8 @@ def diagnostics(
     validity = (control or {}).get("validity") or {}
     if validity.get("orbit_within_fitted_range") is False and validity.get("diagnosis"):
         out.append(f"- The orbit is not the recorded motion: {validity['diagnosis']}.")
+    if validity.get("passive_joint_diagnosis"):
+        out.append(f"- Choice of passive joint: {validity['passive_joint_diagnosis']}.")
     if sim and sim.get("status") == "diverged":
         out.append(
             f"- The closed loop diverged: started {_num(sim.get('orbit_distance_initial'))} off the orbit, "
