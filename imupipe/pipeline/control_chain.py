@@ -165,11 +165,13 @@ def diverged_document(err: Any, period_s: float, periods: int, perturbation_rad:
 
 
 def log_control(rec: Any, artifact: ControlArtifact) -> None:
-    from imupipe.viz.log import log_gains, log_orbit
+    from imupipe.viz.log import log_gains, log_orbit, log_phase_portrait
 
     c = artifact.controller
     orbit = c.system.orbit
     log_orbit(rec, orbit.theta, orbit.thetadot)
+    zeros = (artifact.doc.get("validity") or {}).get("alpha_zeros_in_fitted_range") or []
+    log_phase_portrait(rec, c.integral_of_motion, orbit.theta, orbit.thetadot, list(zeros))
     log_gains(rec, c.gain_table.t_s, c.gain_table.gains)
 
 

@@ -172,6 +172,50 @@ def log_orbit(rec: Any, theta: np.ndarray, theta_dot: np.ndarray) -> None:
     rec.log(paths.control_orbit(), rr.LineStrips2D([strip], labels=["orbit"], radii=0.002), static=True)
 
 
+def level_set_strips(integral: Any, levels: np.ndarray, theta_range: tuple[float, float], points: int = 400
+                     ) -> list[tuple[float, np.ndarray]]:
+    """Curves ``H(theta, thetad) = h`` of the first integral ``H = e^Psi thetad^2 + J`` (seed 004 eq. 4.40-4.41,
+    :meth:`~imupipe.dynamics.integral.IntegralOfMotion.first_integral`): ``thetad = +-sqrt((h - J) e^-Psi)``
+    where that is real, as (level, (k, 2) strip) pairs; a branch is cut where the root turns imaginary."""
+    lo, hi = max(theta_range[0], integral.domain[0]), min(theta_range[1], integral.domain[1])
+    th = np.linspace(lo, hi, points)
+    psi, j = integral.psi_series(th), integral.j_series(th)
+    out = []
+    for h in np.asarray(levels, dtype=float):
+        sq = (h - j) * np.exp(-psi)
+        real = sq >= 0.0
+        edges = np.flatnonzero(np.diff(np.r_[0, real.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            if b - a < 2:
+                continue
+            rate = np.sqrt(sq[a:b])
+            for sign in (1.0, -1.0):
+                out.append((float(h), np.stack([th[a:b], sign * rate], axis=1)))
+    return out
+
+
+def log_phase_portrait(rec: Any, integral: Any, theta: np.ndarray, theta_dot: np.ndarray,
+                       singular_theta: list[float] | None = None, n_levels: int = 9) -> None:
+    """Level sets of ``H`` around the orbit (``n_levels`` values spread over the orbit's kinetic part) on the
+    integral's domain, and vertical lines where alpha = 0 (``singular_theta`` [rad])."""
+    import rerun as rr
+
+    th, thd = np.asarray(theta, dtype=float), np.asarray(theta_dot, dtype=float)
+    h0 = float(np.mean(integral.first_integral(th, thd)))
+    spread = float(np.ptp(np.exp(integral.psi_series(th)) * thd**2)) or max(abs(h0), 1.0)
+    levels = h0 + spread * np.linspace(-1.0, 1.0, n_levels)
+    strips = level_set_strips(integral, levels, integral.domain)
+    if strips:
+        rec.log(paths.control_levels(), rr.LineStrips2D([s for _, s in strips],
+                                                        labels=[f"H = {h:.4g}" for h, _ in strips],
+                                                        radii=0.001), static=True)
+    if singular_theta:
+        top = float(np.max(np.abs(thd))) * 1.5 or 1.0
+        lines = [np.array([[t, -top], [t, top]]) for t in singular_theta]
+        rec.log(paths.control_singular(), rr.LineStrips2D(lines, labels=["alpha = 0"] * len(lines), radii=0.003),
+                static=True)
+
+
 def log_gains(rec: Any, tau_s: np.ndarray, gains: np.ndarray) -> None:
     """K(tau) over one period/horizon [s]: ``gains`` (M, n_in, n_state); one entity per input row, one series
     per transverse state (``/control/K/<i>``), on the ``orbit_time`` timeline."""

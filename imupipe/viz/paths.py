@@ -10,6 +10,8 @@
     /body/recorded, /body/vhc            stick figure of the 4-segment model (recorded, rebuilt from the VHC)
     /vhc/<coord>/data, /vhc/<coord>/fit  vhc: q_j against theta, measured points and fitted curves
     /control/orbit                       control: phase portrait (theta, theta_dot) with the orbit
+    /control/orbit/levels                control: level sets of the first integral H (neighbouring motions)
+    /control/orbit/singular              control: alpha = 0 (vertical lines: no motion crosses, or one rate)
     /control/K/<i>                       control: feedback gains K(t)
     /sim/distance, /sim/torque/<joint>, /sim/body   simulation: closed loop
     /balance/<motion>/x/{com,zmp,support}   interaction: CoM x, ZMP (multibody, cart-table), support bounds [m]
@@ -84,6 +86,14 @@ def vhc_fit(coord: str) -> str:
 
 def control_orbit() -> str:
     return f"{CONTROL}/orbit"
+
+
+def control_levels() -> str:
+    return f"{CONTROL}/orbit/levels"
+
+
+def control_singular() -> str:
+    return f"{CONTROL}/orbit/singular"
 
 
 def control_gain(index: int) -> str:

@@ -148,3 +148,39 @@ def test_kinematics_values_are_the_angles(run_dir: Path) -> None:
         t = df["time"].dt.total_seconds().to_numpy()
         np.testing.assert_allclose(t, angles["time_s"], atol=1e-6)
         np.testing.assert_allclose(logged, angles[name], atol=1e-6)
+
+
+def test_phase_portrait_levels_are_level_sets_of_the_first_integral(tmp_path: Path) -> None:
+    from imupipe.dynamics.chain import cart_pendulum_chain
+    from imupipe.dynamics.orbit import integrate_orbit
+    from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
+    from imupipe.dynamics.urdf import model_from_chain
+    from imupipe.viz.log import level_set_strips, log_phase_portrait
+
+    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
+    vhc = VirtualConstraint.from_polynomials(
+        model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
+    orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0)
+    integral = orbit.integral
+    h0 = float(integral.first_integral(orbit.theta0, orbit.thetadot0))
+    scale = float(np.max(np.exp(integral.psi_series(orbit.theta)) * orbit.thetadot**2))
+    strips = level_set_strips(integral, h0 + scale * np.array([-0.5, 0.0, 0.5]), integral.domain)
+    assert {h for h, _ in strips} == {h0 - 0.5 * scale, h0, h0 + 0.5 * scale}
+    for h, s in strips:
+        np.testing.assert_allclose(integral.first_integral(s[:, 0], s[:, 1]), h, atol=1e-9 * scale)
+    # the orbit's own level passes through the orbit: |thetad*| at the orbit's theta
+    own = [s for h, s in strips if h == h0 and s[1, 1] > 0]
+    th = orbit.theta[(orbit.theta > min(s[0, 0] for s in own)) & (orbit.theta < max(s[-1, 0] for s in own))]
+    curve = np.interp(th, own[0][:, 0], own[0][:, 1])
+    rate = np.interp(th, np.sort(orbit.theta), np.abs(orbit.thetadot)[np.argsort(orbit.theta)])
+    np.testing.assert_allclose(curve, rate, atol=0.02 * np.abs(orbit.thetadot).max())
+
+    rec = new_recording("portrait")
+    log_phase_portrait(rec, integral, orbit.theta, orbit.thetadot, [0.05])
+    path = tmp_path / "p.rrd"
+    save_recording(rec, path)
+    static = _read_static(path)
+    logged = static[f"{paths.control_levels()}:LineStrips2D:strips"].dropna().iloc[0]
+    assert len(logged) >= 9  # nine levels, two branches each where real
+    line = np.stack(static[f"{paths.control_singular()}:LineStrips2D:strips"].dropna().iloc[0][0])
+    np.testing.assert_allclose(line[:, 0], 0.05)
