@@ -193,6 +193,47 @@ class ControlConfig(_Section):
         description="[-] Relative accuracy of the Riccati solution P(t).",
         examples=[1e-8],
     )
+    constraint: Literal["fitted", "feasible"] = Field(
+        default="fitted",
+        description="[-] The VHC the controller follows. 'fitted': the person's path from the vhc stage (with the"
+        " orbit from theta0_rad, thetadot0_rad_s, stop_at_rest). 'feasible': the nearest path along which a motion"
+        " with the passive joint runs over the whole fitted range in the recorded direction (imupipe.vhc.feasible),"
+        " from the recorded generator rate at the start (0, i.e. from rest, when below feasible_min_rate_rad_s); a"
+        " finite motion, so the finite-horizon Riccati LQR.",
+        examples=["feasible"],
+    )
+    feasible_degree: int | None = Field(
+        default=None,
+        ge=1,
+        description="[-] Polynomial degree of the feasible VHC; None: the fitted degree + 2.",
+        examples=[5],
+    )
+    feasible_end_at_rest: bool = Field(
+        default=False,
+        description="[-] The feasible motion ends at rest at the end of the range (else its end rate is free).",
+        examples=[False],
+    )
+    feasible_min_rate_rad_s: float = Field(
+        default=0.05,
+        gt=0,
+        description="[rad/s] Smallest |theta rate| inside the range of the feasible motion (it is monotonic).",
+        examples=[0.05],
+    )
+    feasible_max_rate_rad_s: float | None = Field(
+        default=None,
+        gt=0,
+        description="[rad/s] Largest |theta rate| of the feasible motion; None: the recorded peak |rate| of the"
+        " generator over the phases of control.phase (without a bound the nearest path ends fast, ~6 rad/s).",
+        examples=[2.5],
+    )
+    feasible_alpha_margin: float = Field(
+        default=0.05,
+        gt=0,
+        lt=1,
+        description="[-] Smallest |alpha| along the feasible VHC, relative to the median |M(Phi)_p| |Phi'| of the"
+        " fitted path (keeps the reduced dynamics away from alpha = 0).",
+        examples=[0.05],
+    )
 
 
 class SimulationConfig(_Section):

@@ -62,21 +62,27 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
     return gen, {j: coef[j] for j in joints if j != gen}, tuple(fit.theta_range)
 
 
-def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -> dict[str, Any]:
+def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool,
+                   fitted_polynomials: dict | None = None) -> dict[str, Any]:
     """Where the orbit lies against the fitted VHC: the fitted generator range, the zeros of alpha in it (and
     whether any rate passes them, :mod:`imupipe.dynamics.singular`), the same for every other choice of passive
     joint, the orbit's range and the fraction of it outside the data (a polynomial VHC extrapolated beyond its
-    fit is not the recorded motion), with sentences saying what that means."""
+    fit is not the recorded motion), with sentences saying what that means. The zeros of alpha are those of the
+    fitted path (``fitted_polynomials`` when the controller drives another constraint, the nearest feasible one)."""
+    from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
     from imupipe.dynamics.singular import describe, passive_joint_survey, singular_points
 
     system = controller.system
     orbit = system.orbit
     lo, hi = float(min(theta_range)), float(max(theta_range))
-    points = singular_points(orbit.reduced, lo, hi)
+    path = system.vhc if fitted_polynomials is None else VirtualConstraint.from_polynomials(
+        system.model.joint_names, system.vhc.generator, fitted_polynomials)
+    points = singular_points(reduced_dynamics(system.model, path), lo, hi)
     zeros = [p.theta for p in points]
-    survey = passive_joint_survey(system.model, system.vhc, lo, hi)
+    survey = passive_joint_survey(system.model, path, lo, hi)
     th = np.asarray(orbit.theta, float)
-    outside = float(np.mean((th < lo) | (th > hi)))
+    tol = 1e-9 * max(1.0, hi - lo)  # an end event located to ~1e-12 rad is not "outside"
+    outside = float(np.mean((th < lo - tol) | (th > hi + tol)))
     o_lo, o_hi = float(th.min()), float(th.max())
     margin = float(min(abs(z - t) for z in zeros for t in (o_lo, o_hi))) if zeros else None
     within = outside == 0.0
@@ -93,6 +99,8 @@ def orbit_validity(controller: Any, theta_range: tuple, *, theta0_given: bool) -
         if not all(p.passable for p in points):
             text += (f", so no motion with a passive {passive} follows the fitted path from one end to the other"
                      f" (a torque at the {passive} is needed there)")
+            if fitted_polynomials is not None:
+                text += "; the controller drives the nearest constraint that allows it (feasible_constraint)"
     feasible = [j for j, pts in survey.items() if all(p.passable for p in pts)]
     others = "; ".join(describe(pts, gen, j) for j, pts in survey.items() if j != passive)
     survey_text = (f"other passive joints: {others}. " if others else "") + (
@@ -139,19 +147,84 @@ def recorded_check(reduced: Any, model: Any, gen: str, angles: Any, motion: Any,
     return out
 
 
+def recorded_motion(model: Any, gen: str, angles: Any, motion: Any, kind: str, theta_range: tuple) -> dict[str, Any]:
+    """The recorded phases of ``kind`` along the generator ``gen``: the direction of motion, the fitted range's
+    end it starts from, the mean rate there (in the direction of motion, >= 0), the peak rate, the mean duration."""
+    t = np.asarray(angles.time_s, dtype=float)
+    q, qd, _ = angles.stacked(list(model.joint_names))
+    g = list(model.joint_names).index(gen)
+    phases = [p for p in motion.choice.phases if p.kind == kind]
+    if not phases:
+        raise ModelError(f"control.phase: no {kind} phase was found (phases.json); choose the other kind")
+    steps = [float(q[p.end_index, g] - q[p.start_index, g]) for p in phases]
+    direction = 1.0 if np.nanmean(steps) >= 0 else -1.0
+    lo, hi = float(np.min(theta_range)), float(np.max(theta_range))
+    start, end = (lo, hi) if direction > 0 else (hi, lo)
+    rates = [direction * float(qd[p.start_index, g]) for p in phases]
+    peak = max(float(np.nanmax(np.abs(qd[p.start_index : p.end_index + 1, g]))) for p in phases)
+    return {
+        "direction": direction,
+        "theta_start": start,
+        "theta_end": end,
+        "start_rate_rad_s": max(0.0, float(np.nanmean(rates))),
+        "peak_rate_rad_s": peak,
+        "duration_s": float(np.mean([t[p.end_index] - t[p.start_index] for p in phases])),
+    }
+
+
+def feasible_constraint(cfg: Config, model: Any, gen: str, polys: dict, theta_range: tuple, angles: Any,
+                        motion: Any) -> tuple[Any, dict[str, Any]]:
+    """The nearest VHC the passive joint allows over the fitted range (:mod:`imupipe.vhc.feasible`) and its
+    ``control.json`` block (the problem's recorded inputs, the deviation per joint, durations, the check)."""
+    from imupipe.vhc.feasible import FeasibleVhcProblem
+
+    c = cfg.control
+    rec = recorded_motion(model, gen, angles, motion, c.phase, theta_range)
+    start_rate = rec["start_rate_rad_s"] if rec["start_rate_rad_s"] >= c.feasible_min_rate_rad_s else 0.0
+    max_rate = c.feasible_max_rate_rad_s if c.feasible_max_rate_rad_s is not None else rec["peak_rate_rad_s"]
+    problem = FeasibleVhcProblem(
+        model, gen, polys, rec["theta_start"], rec["theta_end"], degree=c.feasible_degree,
+        start_rate_rad_s=start_rate, end_at_rest=c.feasible_end_at_rest, alpha_margin=c.feasible_alpha_margin,
+        min_rate_rad_s=c.feasible_min_rate_rad_s, max_rate_rad_s=max_rate,
+    )
+    result = problem.solve()
+    block = result.to_json()
+    block["fitted_vhc_polynomials"] = {j: list(map(float, v)) for j, v in polys.items()}
+    block["recorded"] = {k: rec[k] for k in ("start_rate_rad_s", "peak_rate_rad_s", "duration_s")}
+    block["max_rate_source"] = ("control.feasible_max_rate_rad_s" if c.feasible_max_rate_rad_s is not None
+                                else "recorded peak rate of the generator")
+    block["start_source"] = ("recorded rate at the phase start" if start_rate else
+                             f"from rest (recorded start rate {rec['start_rate_rad_s']:.3g} rad/s below"
+                             f" feasible_min_rate_rad_s = {c.feasible_min_rate_rad_s:g})")
+    return result, block
+
+
 def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     c = cfg.control
     model = inputs["model"]
     vhc = inputs["vhc"]["result"]
     gen, polys, theta_range = joint_constraint(cfg, model, inputs["angles"], inputs["motion"], vhc)
-    theta0 = c.theta0_rad if c.theta0_rad is not None else float(theta_range[0])
+    fitted_polys = dict(polys)
+    feasible_block: dict[str, Any] | None = None
+    if c.constraint == "feasible":
+        result, feasible_block = feasible_constraint(cfg, model, gen, polys, theta_range, inputs["angles"],
+                                                     inputs["motion"])
+        polys = result.polynomials
+        p = result.problem
+        theta0, thetadot0 = p.theta_start, float(result.thetadot[0])
+        theta_end: float | None = p.theta_end
+        stop_at_rest = p.end_at_rest
+    else:
+        theta0 = c.theta0_rad if c.theta0_rad is not None else float(theta_range[0])
+        thetadot0, theta_end, stop_at_rest = c.thetadot0_rad_s, None, c.stop_at_rest
     art = control_chain.synthesise(
         model,
         gen,
         polys,
         theta0=theta0,
-        thetadot0=c.thetadot0_rad_s,
-        stop_at_rest=c.stop_at_rest,
+        thetadot0=thetadot0,
+        theta_end=theta_end,
+        stop_at_rest=stop_at_rest,
         q_weights=c.Q,
         r_weights=c.R,
         torque_limit_nm=c.torque_limit_nm,
@@ -159,7 +232,12 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
         riccati_tol=c.riccati_tol,
     )
     art.doc["phase"] = c.phase
-    art.doc["validity"] = orbit_validity(art.controller, theta_range, theta0_given=c.theta0_rad is not None)
+    art.doc["constraint"] = c.constraint
+    if feasible_block is not None:
+        art.doc["feasible_constraint"] = feasible_block
+    art.doc["validity"] = orbit_validity(art.controller, theta_range,
+                                         theta0_given=c.theta0_rad is not None and c.constraint == "fitted",
+                                         fitted_polynomials=fitted_polys)
     art.doc["recorded"] = recorded_check(
         art.controller.system.orbit.reduced, model, gen, inputs["angles"], inputs["motion"], c.phase
     )
@@ -167,6 +245,8 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     headline = control_chain.headline(art.doc)
     headline["orbit_within_fitted_range"] = art.doc["validity"]["orbit_within_fitted_range"]
     headline["path_passable_with_passive"] = ",".join(art.doc["validity"]["passive_joints_allowing_the_path"]) or "none"
+    if feasible_block is not None:
+        headline["feasible_rms_deg"] = ",".join(f"{j} {v:.2f}" for j, v in feasible_block["rms_deviation_deg"].items())
     summary = {"headline": headline, "riccati_solve_time_s": art.solve_time_s}
     return StageResult(artifact=art, summary=summary, outputs=(OUTPUT,))
 
@@ -178,13 +258,14 @@ def log(rec: Any, art: Any, cfg: Config) -> None:
 STAGE = Stage(
     name="control",
     description="Reduced dynamics along the VHC, its orbit, the transverse linearisation and the Riccati LQR",
-    version=5,
+    version=7,
     sections=("control", "vhc"),
     needs=("angles", "motion", "vhc", "model"),
     library=(
         ("imupipe.control.synthesis", "synthesise_controller"),
         ("imupipe.dynamics.transverse", "transverse_linearisation"),
         ("imupipe.dynamics.orbit", "integrate_orbit"),
+        ("imupipe.vhc.feasible", "FeasibleVhcProblem"),
     ),
     run=run,
     log=log,

@@ -37,8 +37,12 @@ def synthesise(
     table_points: int,
     stop_at_rest: bool = False,
     riccati_tol: float = 1e-8,
+    theta_end: float | None = None,
 ) -> ControlArtifact:
     """Orbit of the reduced dynamics from ``(theta0, thetadot0)``, transverse linearisation, Riccati, controller.
+
+    ``theta_end``: end the motion there (a finite motion, finite-horizon Riccati); None: a closed orbit or, with
+    ``stop_at_rest``, the first rest point.
 
     Raises:
         SingularityError: alpha(theta) = 0 on the way (no motion passes; the message says where).
@@ -52,7 +56,7 @@ def synthesise(
 
     vhc = VirtualConstraint.from_polynomials(model.joint_names, generator, polynomials)
     reduced = reduced_dynamics(model, vhc)
-    orbit = integrate_orbit(reduced, theta0, thetadot0, stop_at_rest=stop_at_rest)
+    orbit = integrate_orbit(reduced, theta0, thetadot0, theta_end=theta_end, stop_at_rest=stop_at_rest)
     system = transverse_linearisation(model, vhc, orbit)
     k, m = system.n_states, system.n_inputs
     q = list(q_weights) or [1.0] * k

@@ -32,6 +32,9 @@ from imupipe.errors import ConfigError, ImupipeError, SimulationError
 
 from .capacity import within_capacity
 
+#: A finite motion has arrived when its projection is within this fraction of the duration from the end.
+_ARRIVAL_RTOL = 1e-9
+
 
 @dataclass(frozen=True)
 class SimulationOptions:
@@ -111,7 +114,8 @@ class ClosedLoopResult:
     finite: bool = False
 
     def _per_period(self, values: np.ndarray) -> np.ndarray:
-        k = np.minimum((self.t_s / self.period_s).astype(int), int(round(self.t_s[-1] / self.period_s)) - 1)
+        periods = max(int(round(self.t_s[-1] / self.period_s)), 1)  # a finite motion may arrive early
+        k = np.minimum((self.t_s / self.period_s).astype(int), periods - 1)
         return np.array([values[k == i].max() for i in range(int(k.max()) + 1)])
 
     def distance_per_period(self) -> np.ndarray:
@@ -132,7 +136,7 @@ class ClosedLoopResult:
         """The contract's ``simulation.json`` fields (plus per-period series)."""
         peak = self.peak_torque_nm()
         return {
-            "periods": int(round(self.t_s[-1] / self.period_s)),
+            "periods": max(int(round(self.t_s[-1] / self.period_s)), 1),
             "period_s": float(self.period_s),
             "orbit_distance_initial": float(self.orbit_distance[0]),
             "orbit_distance_final": float(self.orbit_distance[-1]),
@@ -216,8 +220,10 @@ def initial_state(controller: TransverseController, offset: np.ndarray | None = 
 
 
 def _continuous(controller: TransverseController, model: PlanarModel, x0: np.ndarray, t_end: float,
-                t_eval: np.ndarray) -> np.ndarray:
-    """The closed loop with the control law in the right-hand side (DOP853); states at ``t_eval`` (N, 2n)."""
+                t_eval: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The closed loop with the control law in the right-hand side (RK45): times and states (N, 2n) at
+    ``t_eval``; for a finite motion only up to its arrival (the state's projection reaching the end of the
+    motion), which is the last sample."""
     n, b = model.n, model.B
 
     def rhs(_t: float, x: np.ndarray) -> np.ndarray:
@@ -227,10 +233,28 @@ def _continuous(controller: TransverseController, model: PlanarModel, x0: np.nda
             raise SimulationError(f"closed loop at t = {_t:.4g} s: {err}") from err
         return np.concatenate([x[n:], model.forward_dynamics(x[:n], x[n:], b @ u)])
 
-    sol = solve_ivp(rhs, (0.0, t_end), x0, method="RK45", rtol=1e-8, atol=1e-10, t_eval=t_eval)
+    events = []
+    if controller.kind != "periodic":
+        end = controller.period_s * (1.0 - _ARRIVAL_RTOL)
+
+        def arrival(_t: float, x: np.ndarray) -> float:
+            try:
+                return controller.evaluate(x[:n], x[n:]).tau_s - end
+            except ImupipeError:
+                return -1.0  # the right-hand side reports it
+
+        arrival.terminal = True  # type: ignore[attr-defined]
+        arrival.direction = 1.0  # type: ignore[attr-defined]
+        events.append(arrival)
+    sol = solve_ivp(rhs, (0.0, t_end), x0, method="RK45", rtol=1e-8, atol=1e-10, t_eval=t_eval,
+                    events=events or None, dense_output=bool(events))
     if not sol.success:
         raise SimulationError(f"closed loop: integration failed at t = {sol.t[-1]:.4g} s ({sol.message})")
-    return np.asarray(sol.y.T)
+    ts, xs = np.asarray(sol.t), np.asarray(sol.y.T)
+    if events and sol.t_events[0].size and (ts.size == 0 or sol.t_events[0][0] > ts[-1]):
+        ts = np.append(ts, sol.t_events[0][0])
+        xs = np.vstack([xs, sol.y_events[0][0][None, :]])
+    return ts, xs
 
 
 def simulate_closed_loop(
@@ -265,8 +289,10 @@ def simulate_closed_loop(
         return np.concatenate([state[n:], model.forward_dynamics(state[:n], state[n:], force)])
 
     if opts.mode == "continuous":
-        xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt)
+        ts, xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt)
+        steps = len(xs) - 1
     rows_x: list[np.ndarray] = []
+    rows_t: list[float] = []
     rows_u: list[np.ndarray] = []
     rows_tau: list[float] = []
     rows_xp: list[np.ndarray] = []
@@ -280,13 +306,14 @@ def simulate_closed_loop(
             return None
         xa = np.array(rows_x)
         return ClosedLoopResult(
-            t_s=np.arange(len(rows_x)) * dt, q=xa[:, :n], qd=xa[:, n:], u=np.array(rows_u),
+            t_s=np.array(rows_t), q=xa[:, :n], qd=xa[:, n:], u=np.array(rows_u),
             tau_s=np.array(rows_tau), x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d),
             period_s=controller.period_s, actuated_joints=controller.actuated_joints, capacity_nm=caps,
             finite=controller.kind != "periodic")
 
     tau_prev: float | None = None
     force = np.zeros(n)
+    finite_motion = controller.kind != "periodic"
     for step in range(steps + 1):
         if opts.mode == "continuous":
             x = xs[step]
@@ -313,10 +340,13 @@ def simulate_closed_loop(
                                      reason=str(err), partial=partial()) from err
         tau_prev = out.tau_s
         rows_x.append(x)
+        rows_t.append(float(ts[step]) if opts.mode == "continuous" else step * dt)
         rows_u.append(out.u)
         rows_tau.append(out.tau_s)
         rows_xp.append(out.x_perp)
         rows_d.append(dist)
+        if finite_motion and out.tau_s >= controller.period_s * (1.0 - _ARRIVAL_RTOL):
+            break  # arrived: past its end a finite motion is not defined (the end is not an equilibrium)
         if step == steps or opts.mode == "continuous":
             continue
         force = b @ out.u
@@ -328,6 +358,6 @@ def simulate_closed_loop(
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
     xs = np.array(rows_x)
     return ClosedLoopResult(
-        t_s=np.arange(steps + 1) * dt, q=xs[:, :n], qd=xs[:, n:], u=np.array(rows_u), tau_s=np.array(rows_tau),
+        t_s=np.array(rows_t), q=xs[:, :n], qd=xs[:, n:], u=np.array(rows_u), tau_s=np.array(rows_tau),
         x_perp=np.array(rows_xp), orbit_distance=np.array(rows_d), period_s=controller.period_s,
         actuated_joints=controller.actuated_joints, capacity_nm=caps, finite=controller.kind != "periodic")

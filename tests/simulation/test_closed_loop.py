@@ -141,7 +141,7 @@ def test_finite_horizon_controller_shrinks_the_transverse_state_over_the_motion(
                                                           terminal_weight=[10.0, 10.0, 10.0], table_points=101))
     result = simulate_closed_loop(ctrl, SimulationOptions(periods=1, initial_offset=OFFSET, samples_per_period=100))
     norms = np.linalg.norm(result.x_perp, axis=1)
-    assert result.t_s[-1] == pytest.approx(orbit.period_s, rel=1e-2)
+    assert result.to_json()["arrived"] and result.t_s[-1] <= orbit.period_s * (1 + 1e-9)  # stops on arrival
     assert norms[-1] < 0.6 * norms[0]  # measured 0.047 -> 0.025
 
 

@@ -1,0 +1,185 @@
+"""The nonlinear programme behind :class:`~imupipe.vhc.feasible.FeasibleVhcProblem`: one ipopt solve per sign
+of alpha (casadi ``Opti``), Hermite-Simpson collocation of ``(alpha / 2) dY/dtheta + beta Y + gamma = 0`` in a
+scaled Legendre basis (the formulation is in :mod:`imupipe.vhc.feasible`)."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+from numpy.polynomial import legendre as leg
+
+from imupipe.control.symbolic_rnea import passive_row_function
+
+if TYPE_CHECKING:
+    from imupipe.vhc.feasible import FeasibleVhcProblem
+
+_DEG = 180.0 / np.pi
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One ipopt solve for one sign of alpha: status, objective [deg^2], the Legendre coefficients (joints, d + 1),
+    ``Y`` on the grid, the largest violation per constraint and the wall time [s]."""
+
+    sign: int
+    success: bool
+    status: str
+    iterations: int
+    objective: float
+    legendre: np.ndarray
+    y: np.ndarray
+    violations: dict[str, float]
+    time_s: float
+
+    def describe(self) -> str:
+        side = "alpha > 0" if self.sign > 0 else "alpha < 0"
+        if self.success:
+            return f"{side}: ipopt {self.status} after {self.iterations} iterations, objective {self.objective:.4g} deg^2"
+        worst = ", ".join(f"{k} {v:.3g}" for k, v in sorted(self.violations.items(), key=lambda kv: -kv[1]) if v > 0)
+        return (f"{side}: ipopt {self.status} after {self.iterations} iterations"
+                + (f", largest violations: {worst}" if worst else ""))
+
+
+def _basis(problem: FeasibleVhcProblem, d: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Legendre values, d/dtheta and d^2/dtheta^2 on the grid: (P, d + 1) each."""
+    lo, hi = problem.bounds
+    x = (2.0 * problem.grid() - (lo + hi)) / (hi - lo)
+    k = 2.0 / (hi - lo)
+    eye = np.eye(d + 1)
+    v0 = leg.legvander(x, d)
+    v1 = np.column_stack([leg.legval(x, leg.legder(eye[i], 1)) * k for i in range(d + 1)])
+    v2 = np.column_stack([leg.legval(x, leg.legder(eye[i], 2)) * k * k for i in range(d + 1)])
+    return v0, v1, v2
+
+
+def _weight(d: int, regularisation: float) -> np.ndarray:
+    """W with ``mean_x (sum c_k P_k)^2 + reg mean_x (d^2/dx^2 sum c_k P_k)^2 = c^T W c`` (exact)."""
+    w = np.diag(1.0 / (2.0 * np.arange(d + 1) + 1.0))
+    if regularisation <= 0.0 or d < 2:
+        return w
+    eye = np.eye(d + 1)
+    d2 = np.zeros((d + 1, d + 1))
+    for i in range(d + 1):
+        c = leg.legder(eye[i], 2)
+        d2[: c.size, i] = c
+    return w + regularisation * d2.T @ w @ d2
+
+
+def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
+    """Solve the programme with ``sign * alpha >= margin``, started from the fitted coefficients."""
+    import casadi as ca
+
+    t0 = time.perf_counter()
+    model = problem.model
+    n = model.n
+    gen = problem.fitted.generator_index
+    others = problem.fitted.other_indices
+    d = max(problem.result_degree, problem.fitted_degree)
+    v0, v1, v2 = _basis(problem, d)
+    th = problem.grid()
+    npts = th.size
+    n_int = problem.n_intervals
+    h = (problem.theta_end - problem.theta_start) / n_int
+    scale = problem.alpha_scale()
+    fit = problem.fitted_legendre()
+    w = _weight(d, problem.regularisation)
+    y0 = problem.start_rate_rad_s**2
+    ymin = problem.min_rate_rad_s**2
+
+    abg = passive_row_function(model).map(npts)
+
+    opti = ca.Opti()
+    coef = opti.variable(len(others), d + 1)
+    y = opti.variable(n_int + 1)
+    s = opti.variable(n_int + 1)
+    rows0: list[Any] = []
+    rows1: list[Any] = []
+    rows2: list[Any] = []
+    for i in range(n):
+        if i == gen:
+            rows0.append(ca.DM(th).T)
+            rows1.append(ca.DM.ones(1, npts))
+            rows2.append(ca.DM.zeros(1, npts))
+        else:
+            r = others.index(i)
+            rows0.append(ca.mtimes(coef[r, :], ca.DM(v0.T)))
+            rows1.append(ca.mtimes(coef[r, :], ca.DM(v1.T)))
+            rows2.append(ca.mtimes(coef[r, :], ca.DM(v2.T)))
+    out = abg(ca.vertcat(*rows0), ca.vertcat(*rows1), ca.vertcat(*rows2))
+    alpha, beta, gamma = out[0, :].T / scale, out[1, :].T / scale, out[2, :].T / scale  # per unit alpha_scale
+    nodes = list(range(0, npts, 2))
+    mids = list(range(1, npts, 2))
+    y_mid = 0.5 * (y[:-1] + y[1:]) + h / 8.0 * (s[:-1] - s[1:])
+    s_mid = 1.5 / h * (y[1:] - y[:-1]) - 0.25 * (s[:-1] + s[1:])
+    dyn_nodes = 0.5 * alpha[nodes] * s + beta[nodes] * y + gamma[nodes]
+    dyn_mids = 0.5 * alpha[mids] * s_mid + beta[mids] * y_mid + gamma[mids]
+    margin = sign * alpha - problem.alpha_margin
+    opti.subject_to(dyn_nodes == 0)
+    opti.subject_to(dyn_mids == 0)
+    opti.subject_to(margin >= 0)
+    opti.subject_to(y[0] == y0)
+    lo_node = 1
+    hi_node = n_int if problem.end_at_rest else n_int + 1
+    if hi_node > lo_node:
+        opti.subject_to(y[lo_node:hi_node] >= ymin)
+    mid_lo = 0 if y0 >= ymin else 1
+    mid_hi = n_int - 1 if problem.end_at_rest else n_int
+    if mid_hi > mid_lo:
+        opti.subject_to(y_mid[mid_lo:mid_hi] >= ymin)
+    if problem.end_at_rest:
+        opti.subject_to(y[-1] == 0)
+        # thetadd = (dY/dtheta) / 2; decelerating: the rate falls along the direction of motion
+        opti.subject_to(-problem.direction * s[-1] >= 2.0 * problem.min_rest_accel_rad_s2)
+    if problem.max_rate_rad_s is not None:
+        opti.subject_to(y <= problem.max_rate_rad_s**2)
+        opti.subject_to(y_mid <= problem.max_rate_rad_s**2)
+    if y0 == 0.0:
+        opti.subject_to(problem.direction * s[0] >= 2.0 * problem.min_rest_accel_rad_s2)
+    diff = coef - ca.DM(fit)
+    objective = _DEG**2 * sum(ca.mtimes([diff[r, :], ca.DM(w), diff[r, :].T]) for r in range(len(others)))
+    objective = objective / max(len(others), 1)
+    opti.minimize(objective)
+
+    rate_guess = abs(problem.theta_end - problem.theta_start) / problem.duration_guess_s
+    y_guess = np.full(n_int + 1, max(rate_guess**2, 4.0 * ymin, y0))
+    y_guess[0] = y0
+    if problem.end_at_rest:
+        y_guess[-1] = 0.0
+    opti.set_initial(coef, fit)
+    opti.set_initial(y, y_guess)
+    opti.set_initial(s, np.gradient(y_guess, h))
+    opti.solver("ipopt", {"print_time": False, "error_on_fail": False, "expand": True},
+                {"print_level": 0, "sb": "yes", "max_iter": int(problem.max_iter), "tol": 1e-10,
+                 "constr_viol_tol": 1e-10, "acceptable_iter": 0})
+    try:
+        sol = opti.solve()
+        val = sol.value
+        stats = sol.stats()
+    except RuntimeError:  # pragma: no cover - error_on_fail=False normally returns
+        val = opti.debug.value
+        stats = opti.stats()
+    status = str(stats.get("return_status", "unknown"))
+    iters = int(stats.get("iter_count", -1))
+    success = bool(stats.get("success", False))
+    violations = {
+        "reduced dynamics (rel. alpha_scale)": float(max(np.max(np.abs(val(dyn_nodes))), np.max(np.abs(val(dyn_mids))))),
+        "alpha margin": float(max(0.0, -np.min(val(margin)))),
+    }
+    yv = np.asarray(val(y), float).ravel()
+    inside = yv[1:hi_node] if hi_node > 1 else np.zeros(0)
+    sv = np.asarray(val(s), float).ravel()
+    rest = []
+    if y0 == 0.0:
+        rest.append(2.0 * problem.min_rest_accel_rad_s2 - problem.direction * sv[0])
+    if problem.end_at_rest:
+        rest.append(2.0 * problem.min_rest_accel_rad_s2 + problem.direction * sv[-1])
+    if rest:
+        violations["rest-end |dY/dtheta| >= 2 min_rest_accel [rad/s^2]"] = float(max(0.0, *rest))
+    if problem.max_rate_rad_s is not None:
+        violations["Y <= max_rate^2 [(rad/s)^2]"] = float(max(0.0, np.max(yv) - problem.max_rate_rad_s**2))
+    violations["Y >= min_rate^2 [(rad/s)^2]"] = float(max(0.0, ymin - np.min(inside))) if inside.size else 0.0
+    return Attempt(sign, success, status, iters, float(val(objective)), np.asarray(val(coef), float).reshape(len(others), d + 1),
+                    yv, violations, time.perf_counter() - t0)
