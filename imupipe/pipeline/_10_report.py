@@ -32,7 +32,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
 STAGE = Stage(
     name="report",
     description="Write the Markdown report with figures and diagnostics",
-    version=3,
+    version=4,
     sections=("report",),
     needs=(),
     library=(("matplotlib", "use"),),

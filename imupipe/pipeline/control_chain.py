@@ -174,7 +174,9 @@ def log_control(rec: Any, artifact: ControlArtifact) -> None:
     c = artifact.controller
     orbit = c.system.orbit
     log_orbit(rec, orbit.theta, orbit.thetadot)
-    zeros = (artifact.doc.get("validity") or {}).get("alpha_zeros_in_fitted_range") or []
+    # validity describes the fitted path; with the feasible constraint the portrait is of another path
+    on_fitted = artifact.doc.get("constraint", "fitted") == "fitted"
+    zeros = ((artifact.doc.get("validity") or {}).get("alpha_zeros_in_fitted_range") or []) if on_fitted else []
     log_phase_portrait(rec, c.integral_of_motion, orbit.theta, orbit.thetadot, list(zeros))
     log_gains(rec, c.gain_table.t_s, c.gain_table.gains)
 

@@ -169,6 +169,17 @@ def diagnostics(
     validity = (control or {}).get("validity") or {}
     if validity.get("orbit_within_fitted_range") is False and validity.get("diagnosis"):
         out.append(f"- The orbit is not the recorded motion: {validity['diagnosis']}.")
+    elif validity.get("singular_points") and validity.get("diagnosis"):
+        out.append(f"- The fitted path: {validity['diagnosis']}.")
+    feasible = (control or {}).get("feasible_constraint")
+    if feasible:
+        dev = ", ".join(f"{j} {v:.2f}" for j, v in feasible["rms_deviation_deg"].items())
+        worst = ", ".join(f"{j} {v:.1f}" for j, v in feasible["max_deviation_deg"].items())
+        out.append(
+            f"- The controller drives the nearest constraint a passive {feasible['passive_joint']} allows: it departs"
+            f" from the fitted one by {dev} deg RMS (max {worst} deg); the motion takes"
+            f" {_num(feasible['orbit_duration_s'])} s (recorded {_num(feasible['recorded']['duration_s'])} s)."
+        )
     if validity.get("passive_joint_diagnosis"):
         out.append(f"- Choice of passive joint: {validity['passive_joint_diagnosis']}.")
     if sim and sim.get("status") == "diverged":
@@ -176,6 +187,17 @@ def diagnostics(
             f"- The closed loop diverged: started {_num(sim.get('orbit_distance_initial'))} off the orbit, "
             f"{sim.get('reason')} at t = {_num(sim.get('diverged_at_s'))} s "
             f"({_num(sim.get('diverged_at_periods'))} periods); peak torque {_num(sim.get('max_abs_torque_nm'))} N m."
+        )
+    elif sim and sim.get("arrived") is not None:
+        out.append(
+            f"- Simulated from {_num(sim.get('orbit_distance_initial'))} off the motion: "
+            + (f"it arrives at its end at {_num(sim.get('arrival_time_s'))} s ({_num(sim.get('arrival_delay_s'))} s"
+               " against the nominal duration)" if sim.get("arrived") else "it does not reach its end")
+            + f", {_num(sim.get('orbit_distance_at_arrival'))} off the motion there; transverse state"
+            f" |(I, y, yd)| {_num(sim.get('transverse_norm_initial'))} at the start,"
+            f" {_num(sim.get('transverse_norm_at_arrival'))} at the end; peak torque"
+            f" {_num(sim.get('max_abs_torque_nm'))} N m, "
+            f"{'within' if sim.get('within_capacity') else 'beyond'} the documented capacity."
         )
     elif sim:
         out.append(
