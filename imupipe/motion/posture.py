@@ -14,7 +14,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from scipy.signal import savgol_filter
 
 #: Typical seated pose [rad] (contract) and the weight of each coordinate in the seatedness score.
 SEATED_POSE_RAD: dict[str, float] = {"thigh": -1.45, "knee": -1.75, "hip": 1.6, "shank": 0.3, "ankle": 0.3}
@@ -75,6 +74,26 @@ def velocity_from_angles(time_s: np.ndarray, q_rad: np.ndarray, window_s: float 
     filled = np.interp(t, t[ok], q[ok])
     win = max(5, int(round(window_s / dt)) | 1)
     win = min(win, (q.size - 1) | 1 if q.size % 2 == 0 else q.size)
-    d = savgol_filter(filled, win, 2, deriv=1, delta=dt)
+    d = _savgol_quadratic_derivative(filled, win, dt)
     out[ok] = d[ok]
+    return out
+
+
+def _savgol_quadratic_derivative(x: np.ndarray, window: int, dt: float) -> np.ndarray:
+    """``scipy.signal.savgol_filter(x, window, 2, deriv=1, delta=dt)`` (its default ``mode="interp"``).
+
+    Written out because importing scipy.signal costs ~0.35 s in every process (a batch worker's start-up), and
+    both parts are short: at the centre of a symmetric window the slope of the least-squares quadratic is that
+    of the least-squares line, ``sum k x_k / (dt sum k^2)``; the first and last half-windows take the slope of
+    the quadratic fitted to the first and last windows, as scipy's "interp" mode does.
+    """
+    m = window // 2
+    k = np.arange(-m, m + 1, dtype=float)
+    out = np.empty_like(x)
+    out[m : x.size - m] = np.correlate(x, k / (dt * float(k @ k)), mode="valid")
+    u = np.arange(window, dtype=float)
+    c2, c1, _ = np.polyfit(u, x[:window], 2)
+    out[:m] = (2.0 * c2 * u[:m] + c1) / dt
+    c2, c1, _ = np.polyfit(u, x[x.size - window :], 2)
+    out[x.size - m :] = (2.0 * c2 * u[window - m :] + c1) / dt
     return out

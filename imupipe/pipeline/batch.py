@@ -2,13 +2,15 @@
 
 Each task runs the whole pipeline into its own result folder (results on the shared filesystem) and returns a
 small summary; ``batch_summary.json`` collects them in the order of the configs, so the numbers and the file do
-not depend on ``-j`` or on the order in which tasks finish. Worker processes are started with ``spawn`` (safe
-with threads and numba); the task function is importable on every worker (``imupipe`` installed there).
+not depend on ``-j`` or on the order in which tasks finish. ``-j 1`` runs in this process; ``-j N`` forks its
+workers from a ``forkserver`` that imported the libraries once (see :func:`_worker_context`); the task function
+is importable on every worker (``imupipe`` installed there, also for Dask).
 """
 
 from __future__ import annotations
 
 import os
+import sys
 import time
 from collections.abc import Callable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor, as_completed
@@ -20,7 +22,7 @@ from imupipe.io.atomic import write_json
 
 BATCH_SUMMARY = "batch_summary.json"
 #: Headline numbers copied from each run's summary into the batch summary.
-_KEEP = ("ingest", "fusion", "angles", "motion", "vhc", "control", "simulation")
+_KEEP = ("ingest", "fusion", "angles", "motion", "vhc", "control", "simulation", "interaction")
 
 
 def run_names(configs: Sequence[Path]) -> list[str]:
@@ -65,6 +67,7 @@ def run_one(
         "status": "failed" if failed else "ok",
         "error": f"stage {failed[0].name} failed: {failed[0].reason}" if failed else None,
         "seconds": round(time.perf_counter() - t0, 3),
+        "peak_rss_mb": _peak_rss_mb(),
         "config_hash": outcome.summary["config_hash"],
         "missing": outcome.summary["missing"],
         "stages": {
@@ -73,6 +76,16 @@ def run_one(
             if n in stages
         },
     }
+
+
+def _peak_rss_mb() -> float | None:
+    """Peak resident memory of this process so far [MiB] (pages shared with the forkserver counted in full)."""
+    try:
+        import resource
+    except ImportError:  # not on Windows
+        return None
+    kib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss  # KiB on Linux, bytes on macOS
+    return round(kib / (1024 * 1024 if sys.platform == "darwin" else 1024), 1)
 
 
 def _progress(total: int) -> Any:
@@ -86,15 +99,15 @@ def _local(
     jobs: int,
     opts: tuple[list[str], bool, str | None],
     done: Callable[[int, dict[str, Any]], None],
+    ctx: Any = None,
 ) -> None:
-    if jobs == 1:
+    """``-j 1`` (or a single task): in this process. ``-j N``: N workers forked from the preloaded forkserver."""
+    if jobs == 1 or len(tasks) < 2:
         for i, (cfg, out) in enumerate(tasks):
             done(i, run_one(cfg, out, *opts))
         return
-    import multiprocessing
-
-    ctx = multiprocessing.get_context("spawn")
-    with ProcessPoolExecutor(max_workers=jobs, mp_context=ctx, initializer=_one_thread_per_worker) as pool:
+    ctx = ctx or _worker_context()
+    with ProcessPoolExecutor(min(jobs, len(tasks)), ctx, initializer=_one_thread_per_worker) as pool:
         futures: dict[Future[dict[str, Any]], int] = {
             pool.submit(run_one, cfg, out, *opts): i for i, (cfg, out) in enumerate(tasks)
         }
@@ -102,10 +115,48 @@ def _local(
             done(futures[fut], fut.result())
 
 
+#: Worker threads: one BLAS/OpenMP/numba thread per process, so ``-j N`` processes use N cores, not N x cores.
+_ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
+PRELOAD_MODULE = "imupipe.pipeline._batch_preload"
+
+
 def _one_thread_per_worker() -> None:
-    """One BLAS/OpenMP/numba thread per worker process: ``-j N`` processes use N cores, not N x cores."""
-    for var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
-        os.environ.setdefault(var, "1")
+    """Also under ``spawn``, where the worker imports the libraries after this runs."""
+    for v in _ONE_THREAD:
+        os.environ.setdefault(v, "1")
+
+
+def _worker_context() -> Any:
+    """``forkserver`` (POSIX): workers are forked from a server that imported the libraries once; else ``spawn``.
+
+    The server is started here, with one thread per library in its environment (read when the libraries load,
+    so it must be set before the server imports them; a value the user set is kept); the parent's environment is
+    left as it was. The server only imports, and starts no Python or runtime thread (see
+    :mod:`imupipe.pipeline._batch_preload`), so forking it is safe, unlike forking this process (tqdm's monitor,
+    pyarrow's pool, rerun's runtime may run here). The server is per process and lives until it exits: a second
+    batch in the same process forks at once; a server another caller started first is used as it is (its
+    workers then import what they need themselves).
+    """
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return multiprocessing.get_context("spawn")  # workers then import the libraries themselves
+    ctx = multiprocessing.get_context("forkserver")
+    from multiprocessing import forkserver
+
+    saved = {v: os.environ.get(v) for v in _ONE_THREAD}
+    try:
+        for v in _ONE_THREAD:
+            os.environ.setdefault(v, "1")
+        ctx.set_forkserver_preload([PRELOAD_MODULE])
+        forkserver.ensure_running()  # a no-op when this process already started one
+    finally:
+        for v, old in saved.items():
+            if old is None:
+                os.environ.pop(v, None)
+            else:
+                os.environ[v] = old
+    return ctx
 
 
 def _dask(
@@ -167,8 +218,10 @@ def run_batch(
         (str(Path(c).resolve()), str((out_dir / n).resolve())) for c, n in zip(configs, names, strict=True)
     ]
     results: list[dict[str, Any] | None] = [None] * len(tasks)
-    bar = _progress(len(tasks)) if progress else None
     t0 = time.perf_counter()
+    # Start the forkserver first: it imports the libraries (~2 s) while this process sets up the rest.
+    ctx = _worker_context() if not scheduler and jobs > 1 and len(tasks) > 1 else None
+    bar = _progress(len(tasks)) if progress else None
 
     def done(i: int, res: dict[str, Any]) -> None:
         results[i] = res
@@ -180,7 +233,7 @@ def run_batch(
         if scheduler:
             _dask(tasks, scheduler, opts, done)
         else:
-            _local(tasks, jobs, opts, done)
+            _local(tasks, jobs, opts, done, ctx)
     finally:
         if bar is not None:
             bar.close()

@@ -1,0 +1,72 @@
+"""Imported once by the forkserver of ``imupipe batch -j N`` (N > 1), before it forks the workers.
+
+A worker forked from this process starts with the libraries a run imports (numpy, scipy, pandas, pyarrow,
+numba, pinocchio, matplotlib, the stage modules: ~2 s) already loaded, so ``-j N`` pays them once instead of
+N times; its pages are shared copy-on-write. Importing is the only thing done here: no file is written, and a
+library that is missing is left to the stage that needs it to report (``not yet available``).
+
+Not preloaded: ``rerun``. Importing it starts a tokio runtime (two threads), and a forked child would inherit
+the runtime without its threads; each worker imports it itself (~0.25 s) when it opens its recording. The
+only other thread started here is pyarrow's jemalloc background thread; jemalloc is fork-safe (it registers
+``pthread_atfork`` handlers), as is pyarrow's own thread pool (created on first use, after the fork).
+"""
+
+from __future__ import annotations
+
+import importlib
+
+#: Imported inside functions by the stages (so ``imupipe --help`` stays fast), imported here up front.
+LAZY = (
+    "numpy",
+    "scipy.linalg",
+    "scipy.signal",
+    "scipy.spatial.transform",
+    "scipy.integrate",
+    "scipy.optimize",
+    "scipy.ndimage",
+    "pandas",
+    "pyarrow",
+    "pyarrow.csv",
+    "pyarrow.pandas_compat",
+    "numba",
+    "pinocchio",
+    "matplotlib.pyplot",  # after matplotlib.use("Agg"), as the report figures do
+    "matplotlib.backends.backend_agg",
+    "imupipe.config",
+    "imupipe.pipeline.runner",
+    "imupipe.pipeline.batch",
+    "imupipe.io.trial",
+    "imupipe.fusion",
+    "imupipe.kinematics.result",
+    "imupipe.io.opensim_mot",
+    "imupipe.pipeline.interaction",
+    "imupipe.viz.log",  # the imupipe.viz modules import rerun inside their functions only
+    "imupipe.viz.recording",
+    "imupipe.viz.blueprint",
+    "imupipe.viz.interaction",
+    "imupipe.report.markdown",
+    "imupipe.report.figures",
+)
+
+
+def preload() -> list[str]:
+    """Import the stage modules, their libraries and :data:`LAZY`; return the modules that failed."""
+    from imupipe.pipeline import stages
+
+    names = [module for stage in stages() for module, _ in stage.library]
+    failed = []
+    try:
+        import matplotlib
+
+        matplotlib.use("Agg", force=True)
+    except ImportError:
+        failed.append("matplotlib")
+    for name in (*LAZY, *names):
+        try:
+            importlib.import_module(name)
+        except Exception:  # an optional or broken library: the run reports it, not the preload
+            failed.append(name)
+    return failed
+
+
+FAILED = preload()
