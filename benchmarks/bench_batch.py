@@ -1,8 +1,10 @@
 """Batch scaling: 8 synthetic trials with ``-j 2`` against ``-j 1`` in one run (target speed-up >= 1.6 on 2 cores).
 
-Each task is a whole recording (ingest -> report, rerun recording included). The control chain is disabled
-(``control.enabled = false``): its cost is measured by ``bench_riccati``, and with it one run takes ~25 s.
-Both batches run as a user runs them, ``imupipe batch ... -j N`` in a fresh process, timed from the command's
+Each task is a whole recording run as the demo runs (``configs/demo.toml``'s settings on the trial: ingest ->
+report, the nearest feasible constraint, the finite-horizon controller, its simulation and the rerun recording
+included; ~7 s per trial on one core). ``--workload light`` disables the control chain (~1.3 s per trial): then
+start-up (interpreter, imports, worker start, ~3 s on the critical path either way) weighs on the ratio, which
+is reported too but is not the target's workload. Both batches run as a user runs them, ``imupipe batch ... -j N`` in a fresh process, timed from the command's
 start to its exit (interpreter start-up, imports, worker start-up and shutdown included), after one warm-up run
 that fills the numba cache. ``-j 1`` runs its trials in the command's own process, ``-j 2`` in two workers
 forked from a server that imported the libraries once. The numbers of both batches are checked equal.
@@ -32,17 +34,28 @@ TARGET = 1.6
 BASELINE = "-j 1"
 
 
-def _configs(root: Path) -> list[Path]:
+DEMO = Path(__file__).resolve().parents[1] / "configs" / "demo.toml"
+
+
+def _configs(root: Path, workload: str = "full") -> list[Path]:
+    """One config per synthetic trial (seeds 0..7): the trial's [input] and, for ``full``, every other section
+    of ``configs/demo.toml``; for ``light`` only ``control.enabled = false``."""
+    import tomllib
+
+    import tomli_w
+
     from imupipe.synth import synthesize
 
+    demo = tomllib.loads(DEMO.read_text())
+    rest = {k: v for k, v in demo.items() if k != "input"} if workload == "full" else {"control": {"enabled": False}}
     out = []
     for seed in range(N_TRIALS):
         trial = synthesize(root / f"trial{seed}", seed=seed)
+        sensors = tomllib.loads((trial / "trial.toml").read_text())["input"]["sensors"]
         cfg = root / f"run{seed}.toml"
-        cfg.write_text(f'[input]\npath = "{trial}"\nrate_hz = 100.0\n\n[control]\nenabled = false\n')
-        text = (trial / "trial.toml").read_text()
-        cfg.write_text(cfg.read_text() + "\n[input.sensors]\n" + text.split("[input.sensors]", 1)[1])
-    return out + sorted(root.glob("run*.toml"))
+        cfg.write_text(tomli_w.dumps({"input": {"path": str(trial), "rate_hz": 100.0, "sensors": sensors}, **rest}))
+        out.append(cfg)
+    return out
 
 
 def _batch(configs: list[Path], out: Path, jobs: int) -> tuple[float, dict]:
@@ -157,11 +170,13 @@ def _peak(summary: dict) -> str:
 def main(argv: list[str] | None = None) -> dict[str, float]:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--repeat", type=int, default=1, help="(j1, j2) pairs to run (default 1)")
+    p.add_argument("--workload", choices=("full", "light"), default="full",
+                   help="full: the demo's settings (default); light: the control chain off (start-up bound)")
     args = p.parse_args(argv)
     ratios, t1s, t2s, stolen, others, same = [], [], [], 0.0, 0.0, True
     with tempfile.TemporaryDirectory() as tmp:
         root = Path(tmp)
-        configs = _configs(root)
+        configs = _configs(root, args.workload)
         _batch(configs[:1], root / "warmup", 1)  # numba cache, OS file cache
         capacity = parallel_capacity()
         for k in range(args.repeat):
@@ -174,7 +189,7 @@ def main(argv: list[str] | None = None) -> dict[str, float]:
             stolen += one["stolen_s"] + two["stolen_s"]
             others += one["others_s"] + two["others_s"]
             print(
-                f"batch of {N_TRIALS} trials: -j 1 {t1:.1f} s, -j 2 {t2:.1f} s, ratio {t1 / t2:.2f}; "
+                f"batch of {N_TRIALS} trials ({args.workload} workload): -j 1 {t1:.1f} s, -j 2 {t2:.1f} s, ratio {t1 / t2:.2f}; "
                 f"CPU used by other processes: {one['others_s']:.1f} s, {two['others_s']:.1f} s, "
                 f"stolen by the host: {one['stolen_s']:.1f} s, {two['stolen_s']:.1f} s; "
                 f"peak memory per process: -j 1 {_peak(one)}, -j 2 {_peak(two)} per worker",

@@ -123,3 +123,19 @@ def test_help_lists_the_stages_of_the_pipeline() -> None:
     from imupipe.pipeline import STAGE_NAMES
 
     assert STAGES.split(", ") == list(STAGE_NAMES)
+
+
+def test_cli_pins_blas_threads_before_numpy_loads() -> None:
+    """Threaded BLAS sums in an order that depends on the thread count: `run` in this process and a batch
+    worker would then differ in the last digits (seen in control.json's integral residual)."""
+    import os
+    import subprocess
+    import sys
+
+    env = {k: v for k, v in os.environ.items() if k not in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS")}
+    code = "import imupipe_cli, os, sys; print(os.environ['OPENBLAS_NUM_THREADS'], 'numpy' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split() == ["1", "False"]
+    env["OPENBLAS_NUM_THREADS"] = "3"  # the user's choice is kept
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
+    assert out.stdout.split()[0] == "3"
