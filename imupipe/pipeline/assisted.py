@@ -16,19 +16,8 @@ import numpy as np
 
 from imupipe.config import Config
 from imupipe.conventions import JOINTS
+from imupipe.pipeline.base import finite_or_none, finite_range
 from imupipe.pipeline.params import params_from
-
-
-def _finite(x: Any) -> float | None:
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def _range(a: np.ndarray) -> list[float | None]:
-    a = np.asarray(a, dtype=float)
-    if not np.isfinite(a).any():
-        return [None, None]
-    return [_finite(np.nanmin(a)), _finite(np.nanmax(a))]
 
 
 @dataclass(frozen=True)
@@ -74,7 +63,7 @@ def assisted_documents(model: Any, angles: Any, motion: Any, seat: Any,
     results = {b: simulate_assisted(model.pin_model, t, q, qd, qdd, wearer, replace(base, beta=b), support, on_seat)
                for b in sorted({*tc.betas, 1.0})}
     rows = tuple(
-        {k: (_finite(v) if isinstance(v, float) else v) for k, v in sweep_row(b, results[b]).items()}
+        {k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in sweep_row(b, results[b]).items()}
         for b in tc.betas
     )
     setting = {
@@ -105,17 +94,17 @@ def assisted_documents(model: Any, angles: Any, motion: Any, seat: Any,
         "status": "simulated", "beta": 1.0, **setting,
         "law": "M_d dq'' + B_v dq' + K_v dq = T~_h (eq. 4.34, variable B_v, K_v of eq. 4.37-4.39); "
                "the inner loop tracks q_d + dq",
-        "assist": {k: (_finite(v) if isinstance(v, float) else v) for k, v in cfg.assist.model_dump().items()},
-        "tracking_rms_deg": _finite(np.degrees(r.tracking_rms_rad)),
-        "inner_loop_rms_deg": _finite(np.degrees(np.sqrt(np.mean(inner**2)))),
-        "peak_dq_deg": {j: _finite(np.degrees(np.max(np.abs(r.dq_rad[:, i])))) for i, j in enumerate(JOINTS)},
-        "interaction_rms_nm": _finite(r.interaction_rms_nm),
-        "interaction_peak_nm": _finite(r.interaction_peak_nm),
-        "corrective_rms_nm": _finite(np.sqrt(np.mean(r.tau_corrective_nm**2))),
-        "wearer_torque_rms_nm": _finite(np.sqrt(np.mean(r.tau_wearer_nm**2))),
-        "damping_range_nms": _range(r.damping_nms),
-        "stiffness_range_nm": _range(r.stiffness_nm),
-        "zmp_margin_min_m": _finite(r.zmp_margin_min_m),
+        "assist": {k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in cfg.assist.model_dump().items()},
+        "tracking_rms_deg": finite_or_none(np.degrees(r.tracking_rms_rad)),
+        "inner_loop_rms_deg": finite_or_none(np.degrees(np.sqrt(np.mean(inner**2)))),
+        "peak_dq_deg": {j: finite_or_none(np.degrees(np.max(np.abs(r.dq_rad[:, i])))) for i, j in enumerate(JOINTS)},
+        "interaction_rms_nm": finite_or_none(r.interaction_rms_nm),
+        "interaction_peak_nm": finite_or_none(r.interaction_peak_nm),
+        "corrective_rms_nm": finite_or_none(np.sqrt(np.mean(r.tau_corrective_nm**2))),
+        "wearer_torque_rms_nm": finite_or_none(np.sqrt(np.mean(r.tau_wearer_nm**2))),
+        "damping_range_nms": finite_range(r.damping_nms),
+        "stiffness_range_nm": finite_range(r.stiffness_nm),
+        "zmp_margin_min_m": finite_or_none(r.zmp_margin_min_m),
     }
     track = AssistTrack(r.time_s, JOINTS, r.dq_rad, r.tau_corrective_nm, r.tau_wearer_nm)
     return transparency, loop, rows, track

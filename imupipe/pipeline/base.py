@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import hashlib
 import importlib
+import math
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -123,3 +124,19 @@ def plain(obj: Any) -> Any:
     if isinstance(obj, int | float | str | bool) or obj is None:
         return obj
     return str(obj)
+
+
+def finite_or_none(x: Any) -> float | None:
+    """``float(x)``, or None (JSON null) where it is NaN or infinite."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def finite_range(values: Any) -> list[float | None]:
+    """``[min, max]`` over the finite values, ``[None, None]`` when there is none."""
+    import numpy as np
+
+    a = np.asarray(values, dtype=float)
+    if not np.isfinite(a).any():
+        return [None, None]
+    return [finite_or_none(np.nanmin(a)), finite_or_none(np.nanmax(a))]

@@ -22,24 +22,13 @@ from imupipe.config import Config
 from imupipe.conventions import JOINTS
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.assisted import AssistTrack, assisted_documents
+from imupipe.pipeline.base import finite_or_none, finite_range
 from imupipe.pipeline.params import params_from
 
 BALANCE = "balance.json"
 ADMITTANCE = "admittance.json"
 TRANSPARENCY = "transparency.json"
 HIP = "hip"
-
-
-def _finite(x: Any) -> float | None:
-    x = float(x)
-    return x if np.isfinite(x) else None
-
-
-def _range(a: np.ndarray) -> list[float | None]:
-    a = np.asarray(a, dtype=float)
-    if not np.isfinite(a).any():
-        return [None, None]
-    return [_finite(np.nanmin(a)), _finite(np.nanmax(a))]
 
 
 @dataclass(frozen=True)
@@ -92,13 +81,13 @@ def _track(model: Any, t: np.ndarray, q: np.ndarray, qd: np.ndarray, qdd: np.nda
     fin = np.isfinite(margin)
     doc = {
         "samples": int(ok.sum()),
-        "zmp_margin_min_m": _finite(np.nanmin(margin)) if fin.any() else None,
-        "zmp_margin_min_off_seat_m": _finite(np.nanmin(margin[~seat & fin])) if (~seat & fin).any() else None,
+        "zmp_margin_min_m": finite_or_none(np.nanmin(margin)) if fin.any() else None,
+        "zmp_margin_min_off_seat_m": finite_or_none(np.nanmin(margin[~seat & fin])) if (~seat & fin).any() else None,
         "falling_risk_intervals": risk_intervals(t[ok], margin[ok], geometry.margin_threshold_m),
-        "com_x_range_m": _range(com[:, 0]),
-        "com_z_range_m": _range(com[:, 2]),
-        "zmp_x_range_m": _range(zmp),
-        "zmp_multibody_vs_cart_table_rms_m": _finite(np.sqrt(np.nanmean((zmp - zmp_ct) ** 2))) if ok.any() else None,
+        "com_x_range_m": finite_range(com[:, 0]),
+        "com_z_range_m": finite_range(com[:, 2]),
+        "zmp_x_range_m": finite_range(zmp),
+        "zmp_multibody_vs_cart_table_rms_m": finite_or_none(np.sqrt(np.nanmean((zmp - zmp_ct) ** 2))) if ok.any() else None,
         "seat_support_fraction": float(seat.mean()) if n else 0.0,
     }
     return track, doc
@@ -121,7 +110,7 @@ def _recorded(model: Any, angles: Any, motion: Any, geometry: Any) -> tuple[Bala
     doc["seat"] = {
         "criterion": f"{HIP} joint centre within seat_clearance_m of its seated-rest height (forward kinematics)",
         "clearance_m": geometry.seat_clearance_m,
-        "rest_hip_height_m": [_finite(r) for r in seat.reference_m],
+        "rest_hip_height_m": [finite_or_none(r) for r in seat.reference_m],
         "seat_off_s": list(seat.seat_off_s),
         "seat_on_s": list(seat.seat_on_s),
     }
