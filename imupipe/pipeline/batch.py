@@ -19,6 +19,7 @@ from typing import Any
 
 from imupipe.errors import ConfigError, ImupipeError
 from imupipe.io.atomic import write_json
+from imupipe.threads import THREAD_VARIABLES, one_thread_unless_set
 
 BATCH_SUMMARY = "batch_summary.json"
 #: Headline numbers copied from each run's summary into the batch summary.
@@ -107,7 +108,8 @@ def _local(
             done(i, run_one(cfg, out, *opts))
         return
     ctx = ctx or _worker_context()
-    with ProcessPoolExecutor(min(jobs, len(tasks)), ctx, initializer=_one_thread_per_worker) as pool:
+    # the initializer also serves under spawn, where the worker imports the libraries after it runs
+    with ProcessPoolExecutor(min(jobs, len(tasks)), ctx, initializer=one_thread_unless_set) as pool:
         futures: dict[Future[dict[str, Any]], int] = {
             pool.submit(run_one, cfg, out, *opts): i for i, (cfg, out) in enumerate(tasks)
         }
@@ -115,15 +117,7 @@ def _local(
             done(futures[fut], fut.result())
 
 
-#: Worker threads: one BLAS/OpenMP/numba thread per process, so ``-j N`` processes use N cores, not N x cores.
-_ONE_THREAD = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS")
 PRELOAD_MODULE = "imupipe.pipeline._batch_preload"
-
-
-def _one_thread_per_worker() -> None:
-    """Also under ``spawn``, where the worker imports the libraries after this runs."""
-    for v in _ONE_THREAD:
-        os.environ.setdefault(v, "1")
 
 
 def _worker_context() -> Any:
@@ -144,10 +138,9 @@ def _worker_context() -> Any:
     ctx = multiprocessing.get_context("forkserver")
     from multiprocessing import forkserver
 
-    saved = {v: os.environ.get(v) for v in _ONE_THREAD}
+    saved = {v: os.environ.get(v) for v in THREAD_VARIABLES}
     try:
-        for v in _ONE_THREAD:
-            os.environ.setdefault(v, "1")
+        one_thread_unless_set()
         ctx.set_forkserver_preload([PRELOAD_MODULE])
         forkserver.ensure_running()  # a no-op when this process already started one
     finally:

@@ -98,13 +98,14 @@ def test_workers_fork_from_a_server_that_imported_the_libraries() -> None:
     """-j N workers start with the libraries loaded, one BLAS/numba thread, and no inherited rerun runtime."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from imupipe.pipeline.batch import _one_thread_per_worker, _worker_context
+    from imupipe.pipeline.batch import _worker_context
+    from imupipe.threads import one_thread_unless_set
 
     before = {v: os.environ.get(v) for v in ("OPENBLAS_NUM_THREADS", "NUMBA_NUM_THREADS")}
     ctx = _worker_context()
     assert ctx.get_start_method() == "forkserver"
     assert {v: os.environ.get(v) for v in before} == before  # the parent's environment is left alone
-    with ProcessPoolExecutor(1, ctx, initializer=_one_thread_per_worker) as pool:
+    with ProcessPoolExecutor(1, ctx, initializer=one_thread_unless_set) as pool:
         state = pool.submit(_worker_state).result(timeout=120)
     assert state["preloaded"] and state["pandas"], state
     assert not state["rerun"], state  # rerun's tokio runtime must not be inherited through fork
