@@ -153,7 +153,7 @@ class ClosedLoopResult:
         }
 
     def _arrival(self) -> dict[str, object]:
-        reached = np.nonzero(self.tau_s >= self.period_s * (1.0 - 1e-9))[0]
+        reached = np.nonzero(self.tau_s >= self.period_s * (1.0 - _ARRIVAL_RTOL))[0]
         i = int(reached[0]) if reached.size else len(self.t_s) - 1
         return {
             "arrived": bool(reached.size),
@@ -236,12 +236,11 @@ def _continuous(controller: TransverseController, model: PlanarModel, x0: np.nda
     events = []
     if controller.kind != "periodic":
         end = controller.period_s * (1.0 - _ARRIVAL_RTOL)
+        g = controller.system.vhc.generator_index
 
         def arrival(_t: float, x: np.ndarray) -> float:
-            try:
-                return controller.evaluate(x[:n], x[n:]).tau_s - end
-            except ImupipeError:
-                return -1.0  # the right-hand side reports it
+            # only the projection: the rest of the control law is already evaluated by the right-hand side
+            return controller.orbit_table.project(float(x[g]), float(x[n + g])) - end
 
         arrival.terminal = True  # type: ignore[attr-defined]
         arrival.direction = 1.0  # type: ignore[attr-defined]
