@@ -66,7 +66,7 @@ def singular_points(reduced: ReducedDynamics, lo: float, hi: float, samples: int
             continue
         root = float(grid[i]) if alpha[i] == 0.0 else float(brentq(reduced.alpha, grid[i], grid[i + 1], xtol=1e-13))
         _, b, g = reduced.coefficients(root)
-        sq = -g / b if b != 0.0 else (0.0 if g == 0.0 else float("inf") * -np.sign(g))
+        sq = -g / b if b != 0.0 else (0.0 if g == 0.0 else -np.inf)  # beta = 0, gamma != 0: no rate passes
         out.append(SingularPoint(root, float(b), float(g), float(sq)))
     return tuple(sorted({p.theta: p for p in out}.values(), key=lambda p: p.theta))
 
