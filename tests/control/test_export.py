@@ -5,25 +5,18 @@ import json
 import numpy as np
 import pinocchio as pin
 import pytest
+from dynamics_cases import cart
 
 from imupipe.control.codegen import time_per_call_c
 from imupipe.control.export import aligned_model, compile_controller, controller_function, export_controller
 from imupipe.control.symbolic import symbolic_dynamics
 from imupipe.control.synthesis import build_controller_problem, synthesise_controller
-from imupipe.dynamics.chain import cart_pendulum_chain
-from imupipe.dynamics.orbit import integrate_orbit
-from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
-from imupipe.dynamics.transverse import transverse_linearisation
-from imupipe.dynamics.urdf import model_from_chain
 from imupipe.errors import ModelError
 
 
 @pytest.fixture(scope="module")
 def controller():
-    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
-    vhc = VirtualConstraint.from_polynomials(model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
-    orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0, t_max_s=30.0)
-    system = transverse_linearisation(model, vhc, orbit)
+    system = cart().system
     return synthesise_controller(build_controller_problem(system, [1.0, 1.0, 1.0], [1.0], table_points=201,
                                                           torque_limit_nm=6.0))
 

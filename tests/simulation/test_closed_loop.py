@@ -2,12 +2,13 @@
 
 import numpy as np
 import pytest
+from dynamics_cases import cart
 
 from imupipe.control.synthesis import build_controller_problem, synthesise_controller
 from imupipe.dynamics.chain import cart_pendulum_chain
 from imupipe.dynamics.floquet import match_multipliers, nonlinear_monodromy, nontrivial_multipliers
 from imupipe.dynamics.orbit import integrate_orbit
-from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
+from imupipe.dynamics.reduced import reduced_dynamics
 from imupipe.dynamics.transverse import transverse_linearisation
 from imupipe.dynamics.urdf import model_from_chain
 from imupipe.errors import ConfigError, SimulationError
@@ -24,10 +25,7 @@ OFFSET = (0.01, 0.01, 0.0, 0.0)  # cart +1 cm, pendulum +0.01 rad at the orbit's
 
 @pytest.fixture(scope="module")
 def controller():
-    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
-    vhc = VirtualConstraint.from_polynomials(model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
-    orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0, t_max_s=30.0)
-    system = transverse_linearisation(model, vhc, orbit)
+    system = cart().system
     return synthesise_controller(build_controller_problem(system, [1.0, 1.0, 1.0], [1.0], table_points=201))
 
 
@@ -132,8 +130,7 @@ def test_capacity_is_the_smaller_of_human_and_actuator():
 
 def test_finite_horizon_controller_shrinks_the_transverse_state_over_the_motion():
     """Rest-to-rest half swing (theta 0.1 -> -0.1246, 0.682 s) under the finite-horizon Riccati gain."""
-    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
-    vhc = VirtualConstraint.from_polynomials(model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
+    model, vhc = cart().model, cart().vhc
     orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0, stop_at_rest=True, t_max_s=30.0)
     assert orbit.kind == "finite"
     system = transverse_linearisation(model, vhc, orbit)

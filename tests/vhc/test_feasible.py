@@ -3,11 +3,9 @@ demo's sit-to-stand with a passive ankle, a clear error when no path exists."""
 
 from __future__ import annotations
 
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
+from dynamics_cases import CART_PHI
 
 from imupipe.control.symbolic_rnea import passive_row_function
 from imupipe.dynamics.chain import cart_pendulum_chain
@@ -17,9 +15,6 @@ from imupipe.dynamics.singular import singular_points
 from imupipe.dynamics.urdf import build_human4, model_from_chain
 from imupipe.errors import ModelError
 from imupipe.vhc.feasible import FeasibleVhcProblem
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "dynamics"))
-from dynamics_cases import CART_PHI  # noqa: E402
 
 # The demo's pooled sit-to-stand VHC (imupipe demo, control.json): generator knee over [-1.7458, 0] rad.
 DEMO_POLYS = {

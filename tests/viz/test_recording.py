@@ -151,16 +151,11 @@ def test_kinematics_values_are_the_angles(run_dir: Path) -> None:
 
 
 def test_phase_portrait_levels_are_level_sets_of_the_first_integral(tmp_path: Path) -> None:
-    from imupipe.dynamics.chain import cart_pendulum_chain
-    from imupipe.dynamics.orbit import integrate_orbit
-    from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
-    from imupipe.dynamics.urdf import model_from_chain
+    from dynamics_cases import cart
+
     from imupipe.viz.log import level_set_strips, log_phase_portrait
 
-    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
-    vhc = VirtualConstraint.from_polynomials(
-        model.joint_names, "pendulum", {"cart": [0.73468, -1.5, -0.5668, 2.63595]})
-    orbit = integrate_orbit(reduced_dynamics(model, vhc), 0.1, 0.0)
+    orbit = cart().orbit
     integral = orbit.integral
     h0 = float(integral.first_integral(orbit.theta0, orbit.thetadot0))
     scale = float(np.max(np.exp(integral.psi_series(orbit.theta)) * orbit.thetadot**2))

@@ -1,4 +1,4 @@
-"""Named reference cases of the dynamics tests (built once per session, cached).
+"""Named reference cases of the tests (dynamics, control, simulation, viz), built once per session, cached.
 
 * ``cart``: the cart-pendulum of seed 004 appendix C (M = m = l = 1, g = 9.81), VHC
   x = 0.73468 - 1.5 theta - 0.5668 theta^2 + 2.63595 theta^3 (Table 4.3), orbit from (0.1, 0).
