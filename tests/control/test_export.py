@@ -73,4 +73,4 @@ def test_compiled_c_equals_python_controller_and_runs_well_under_1_ms(controller
         saturated += abs(want[0]) == 6.0
     assert saturated > 0  # the clipping is exercised too
     per_call_s = time_per_call_c(export.c, np.concatenate(next(_states(controller, 1, 3))), calls=5000)
-    assert 0.0 < per_call_s < 1e-3
+    assert 0.0 < per_call_s < 1e-3  # the timer works; 1 ms is the 1 kHz budget, ~100x the 7 us measured in bench_controller

@@ -42,7 +42,7 @@ def test_cart_pendulum_closed_orbit_from_theta0_0_1():
 def test_human_closed_orbit():
     o = human().orbit
     assert o.kind == "periodic" and o.closure_error < 1e-8 and o.integral_max_abs < 1e-9
-    assert 1.0 < o.period_s < 5.0
+    assert 1.0 < o.period_s < 5.0  # a sway of the 1.8 m body about its ankle, not a degenerate or stalled orbit
 
 
 def test_singularity_is_reported_where_alpha_vanishes():
