@@ -94,11 +94,11 @@ class PlanarModel:
     def M(self, q: np.ndarray) -> np.ndarray:
         """Inertia matrix M(q) (n x n, symmetric positive definite)."""
         m = np.array(pin.crba(self.pin_model, self._data, np.asarray(q, float)))
-        return np.triu(m) + np.triu(m, 1).T
+        return _from_upper(m)
 
     def M_inverse(self, q: np.ndarray) -> np.ndarray:
         m = np.array(pin.computeMinverse(self.pin_model, self._data, np.asarray(q, float)))
-        return np.triu(m) + np.triu(m, 1).T
+        return _from_upper(m)
 
     def C(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Coriolis matrix C(q, qd) (n x n) with ``Mdot - 2 C`` skew-symmetric."""
@@ -132,7 +132,7 @@ class PlanarModel:
             self.pin_model, self._data, np.asarray(q, float), np.asarray(qd, float), np.asarray(tau, float)
         )
         minv = np.array(out[2])
-        return np.array(out[0]), np.array(out[1]), np.triu(minv) + np.triu(minv, 1).T
+        return np.array(out[0]), np.array(out[1]), _from_upper(minv)
 
     def inverse_dynamics_derivatives(
         self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray
@@ -142,7 +142,7 @@ class PlanarModel:
             self.pin_model, self._data, np.asarray(q, float), np.asarray(qd, float), np.asarray(qdd, float)
         )
         m = np.array(out[2])
-        return np.array(out[0]), np.array(out[1]), np.triu(m) + np.triu(m, 1).T
+        return np.array(out[0]), np.array(out[1]), _from_upper(m)
 
     def potential_energy(self, q: np.ndarray) -> float:
         return float(pin.computePotentialEnergy(self.pin_model, self._data, np.asarray(q, float)))
@@ -153,6 +153,11 @@ class PlanarModel:
     def com_in_world_m(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass of the moving links in the world frame [m] (3,)."""
         return np.array(pin.centerOfMass(self.pin_model, self._data, np.asarray(q, float)))
+
+
+def _from_upper(m: np.ndarray) -> np.ndarray:
+    """The symmetric matrix whose upper triangle Pinocchio filled (crba, computeMinverse, the derivatives)."""
+    return np.triu(m) + np.triu(m, 1).T
 
 
 def _plane_normal(model: pin.Model, data: pin.Data) -> np.ndarray:
