@@ -36,7 +36,7 @@ from imupipe.dynamics.transverse import transverse_linearisation
 from imupipe.dynamics.urdf import build_human4, load_urdf
 from imupipe.errors import ConfigError
 from imupipe.io.atomic import write_json
-from imupipe.simulation import SimulationOptions, joint_capacities_nm, scaled_plant, simulate_closed_loop
+from imupipe.simulation import simulate_perturbed
 from imupipe.simulation.capacity import HUMAN_CAPACITY_SOURCE
 
 _KEYS: dict[str, set[str]] = {
@@ -189,27 +189,21 @@ def run_control_spec(spec: Mapping[str, Any] | str | Path, out_dir: str | Path, 
     controller, data = synthesise_from_spec(spec, base_dir)
     control = control_document(controller)
     sim = data.get("simulation", {})
-    model = controller.system.model
     offset = float(sim.get("perturbation_rad", 0.02))
-    options = SimulationOptions(
-        mode=str(sim.get("mode", "continuous")), periods=int(sim.get("periods", 10)),
-        control_rate_hz=float(sim.get("control_rate_hz", 1000.0)),
-        initial_offset=tuple([offset] * model.n + [0.0] * model.n),
-        noise_q=float(sim.get("noise_q", 0.0)), noise_qd=float(sim.get("noise_qd", 0.0)), seed=int(sim.get("seed", 0)),
-        hold_compensation=bool(sim.get("hold_compensation", False)))
     mismatch = float(sim.get("mass_mismatch", 0.0))
-    plant = scaled_plant(model, 1.0 + mismatch) if mismatch else None
     model_s = data.get("model", {})
     human = model_s.get("human", {}) if "urdf" not in model_s else None
-    capacity = joint_capacities_nm(controller.actuated_joints,
-                                   body_mass_kg=None if human is None else float(human.get("mass_kg", 75.0)),
-                                   actuator_limit_nm=controller.torque_limit_nm)
-    result = simulate_closed_loop(controller, options, plant=plant, capacity_nm=capacity)
+    mode, rate, seed = str(sim.get("mode", "continuous")), float(sim.get("control_rate_hz", 1000.0)), int(sim.get("seed", 0))
+    result = simulate_perturbed(
+        controller, perturbation_rad=offset, mass_mismatch=mismatch,
+        body_mass_kg=None if human is None else float(human.get("mass_kg", 75.0)),
+        mode=mode, periods=int(sim.get("periods", 10)), control_rate_hz=rate, seed=seed,
+        noise_q=float(sim.get("noise_q", 0.0)), noise_qd=float(sim.get("noise_qd", 0.0)),
+        hold_compensation=bool(sim.get("hold_compensation", False)))
     simulation = {k: (_round_tree(v)) for k, v in result.to_json().items()}
     source = "actuator: lqr.torque_limit_nm" + ("" if human is None else f"; human: {HUMAN_CAPACITY_SOURCE}")
-    simulation.update({"perturbation_rad": offset, "mass_mismatch": mismatch, "mode": options.mode,
-                       "control_rate_hz": options.control_rate_hz, "seed": options.seed,
-                       "capacity_source": source})
+    simulation.update({"perturbation_rad": offset, "mass_mismatch": mismatch, "mode": mode,
+                       "control_rate_hz": rate, "seed": seed, "capacity_source": source})
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_json(out / "control.json", control)

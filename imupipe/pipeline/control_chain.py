@@ -101,27 +101,14 @@ def simulate(
     Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only).
     ``allow_divergence``: a closed loop that leaves the orbit is recorded (``"status": "diverged"``, the reason,
     the time, the distance; the result is the samples up to then, or None) instead of raised."""
-    from imupipe.simulation import (
-        ClosedLoopDiverged,
-        SimulationOptions,
-        joint_capacities_nm,
-        scaled_plant,
-        simulate_closed_loop,
-    )
+    from imupipe.simulation import ClosedLoopDiverged, simulate_perturbed
 
     controller = artifact.controller
-    model = controller.system.model
-    n = model.n
-    offset = tuple([perturbation_rad] * n + [0.0] * n)
-    options = SimulationOptions(
-        mode=mode, periods=periods, control_rate_hz=control_rate_hz, initial_offset=offset, seed=seed
-    )
-    plant = scaled_plant(model, 1.0 + mass_mismatch) if mass_mismatch else None
-    capacity = joint_capacities_nm(
-        controller.actuated_joints, body_mass_kg=body_mass_kg, actuator_limit_nm=controller.torque_limit_nm
-    )
     try:
-        result = simulate_closed_loop(controller, options, plant=plant, capacity_nm=capacity)
+        result = simulate_perturbed(
+            controller, perturbation_rad=perturbation_rad, mass_mismatch=mass_mismatch, body_mass_kg=body_mass_kg,
+            mode=mode, periods=periods, control_rate_hz=control_rate_hz, seed=seed,
+        )
     except ClosedLoopDiverged as err:
         if not allow_divergence:
             raise

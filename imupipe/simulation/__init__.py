@@ -8,6 +8,7 @@ from imupipe.simulation.closed_loop import (
     initial_state,
     simulate_closed_loop,
 )
+from imupipe.simulation.perturbed import simulate_perturbed
 from imupipe.simulation.plant import scaled_plant
 
 __all__ = [
@@ -19,5 +20,6 @@ __all__ = [
     "joint_capacities_nm",
     "scaled_plant",
     "simulate_closed_loop",
+    "simulate_perturbed",
     "within_capacity",
 ]
