@@ -139,7 +139,13 @@ def diagnostics(
         )
     worst = h.get("vhc", {}).get("worst_rms_deg")
     if isinstance(worst, float):
-        out.append(f"- The worst per-phase constraint fit error is {worst:.2f} deg RMS.")
+        # The residual can only be against the sensors' angles; say what it cannot contain (benchmarks/ARTEFACT.md).
+        out.append(
+            f"- The worst per-phase constraint fit error is {worst:.2f} deg RMS, against the sensor-derived angles. "
+            "Skin and strap rotation about the mediolateral axis looks like segment rotation to one IMU per "
+            "segment and is not in this figure: on synthetic trials with 0.03 rad of it per sensor the constraints "
+            "are up to about 2 deg RMS from the true bone angles."
+        )
     if control:
         closed = [abs(complex(*m)) for m in control.get("closed_loop_multipliers") or []]
         if closed:
