@@ -179,13 +179,16 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         choice = choose_generator(t, q, angles.q_std, phases.transitions)
     except MotionGeneratorError as err:  # a refusal is an outcome to report, e.g. a lone non-monotonic shank
         out.update(generator="refused", refusal=str(err), vhc_rms_deg_per_phase=[], angle_rms_deg_per_phase=[],
+                   pooled_vhc_rms_deg_per_phase=[],
                    vhc_worst_deg=math.nan,
                    vhc_worst_coordinate="", chain_s=time.perf_counter() - t0)  # fmt: skip
         return out
     vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice)
     out["generator"] = choice.name
     per_phase: list[dict[str, float]] = []
+    pooled_err: list[dict[str, float]] = []
     angle_err: list[dict[str, float]] = []
+    pooled = {f.kind: f for f in vhc.pooled}
     for fit, ph in zip(vhc.phases, phases.transitions, strict=True):
         tr = next((tr for p, tr in zip(matched, true_tr, strict=True) if p is ph), None)
         if tr is None:
@@ -194,8 +197,12 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         theta_true = truth_q[choice.name][sel]
         per_phase.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in fit.functions.items()
                           if k != choice.name})  # fmt: skip
+        pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()
+                           if k != choice.name})  # fmt: skip
         angle_err.append({k: _rms_deg(q[k][sel], truth_q[k][sel]) for k in per_phase[-1]})
     worst = [max(d.values()) for d in per_phase if d]
+    # The one constraint per kind that a controller uses, evaluated along each repetition's own true motion.
+    out["pooled_vhc_rms_deg_per_phase"] = [max(d.values()) for d in pooled_err if d]
     # Per phase, the worst measured-angle error over the same coordinates and interval: the VHC's input error.
     out["angle_rms_deg_per_phase"] = [max(d.values()) for d in angle_err if d]
     out["vhc_rms_deg_per_phase"] = worst
@@ -266,6 +273,9 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "vhc_max_deg": max(vhc) if vhc else math.nan,
         "vhc_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows for v in r["vhc_rms_deg_per_phase"]),
         "vhc_phases": sum(len(r["vhc_rms_deg_per_phase"]) for r in rows),
+        "pooled_vhc_max_deg": max((v for r in rows for v in r["pooled_vhc_rms_deg_per_phase"]), default=math.nan),
+        "pooled_vhc_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows
+                                            for v in r["pooled_vhc_rms_deg_per_phase"]),  # fmt: skip
         "n": len(rows),
     }
     return s
@@ -280,8 +290,8 @@ def table(summaries: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
         "| case | seeds | segment RMS max (mean) deg | joint RMS max deg | edge err max (p90) s | start/end bias s "
         "| missed/spurious | generator ok | angles in transitions max deg | angle time offset ms "
-        "| VHC worst deg (phases > 1 deg) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "| VHC worst deg (phases > 1 deg) | pooled VHC worst deg (phases > 1 deg) |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summaries.items():
         seeds = s["seeds"]
@@ -292,7 +302,8 @@ def table(summaries: dict[str, dict[str, Any]]) -> list[str]:
             f"| {s['start_bias_s']:+.2f} / {s['end_bias_s']:+.2f} | {s['missed']}/{s['spurious']} "
             f"| {s['generator_ok']}/{s['n']} ({', '.join(s['generators'])}) | {_fmt(s['transition_max_deg'])} "
             f"| {s['time_offset_ms']:+.0f} "
-            f"| {_fmt(s['vhc_max_deg'])} ({s['vhc_phase_over_target']}/{s['vhc_phases']}) |"
+            f"| {_fmt(s['vhc_max_deg'])} ({s['vhc_phase_over_target']}/{s['vhc_phases']}) "
+            f"| {_fmt(s['pooled_vhc_max_deg'])} ({s['pooled_vhc_phase_over_target']}/{s['vhc_phases']}) |"
         )
     return lines
 
@@ -355,6 +366,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
               "constraint fit; the VHC error along the true motion tracks it phase by phase.",
               "- `angle time offset`: median over segments and seeds of the time shift that best aligns the "
               "angles with the truth in the transitions (negative: the estimate leads).",
+              "- `pooled VHC`: the one constraint per kind (fitted on all repetitions of that kind), evaluated "
+              "along each repetition's own true motion: it averages the artefact over repetitions but adds "
+              "the true repetition-to-repetition variation.",
+              "- The VHC miss is the in-plane (mediolateral-axis) skin artefact (budget below). Whether the "
+              "accelerometers could see it: `benchmarks/ARTEFACT.md` (an oracle that knows everything but the "
+              "artefact still cannot estimate it below its own size with a generic time course).",
               *(f"- `{k}`: {n} of {len(rows[k])} seeds with a gross (> 5 deg) segment error." for k, n in gross.items()
                 if n)]  # fmt: skip
     if args.budget:

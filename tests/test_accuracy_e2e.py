@@ -45,9 +45,9 @@ CONFIGS = {
     "no_artefact_rotation": SynthConfig(artefact_rotation_rad=0.0),
     "generator_knee": SynthConfig(generator="knee"),
     "shank_only": SynthConfig(sensors=default_sensors(("shank",))),
-    "6axis_no_arm": SynthConfig(sensors=default_sensors(("shank", "thigh", "trunk"))),
+    "6axis": SynthConfig(),
 }
-FUSION = {"6axis_no_arm": bench.FusionParams(mode="6axis")}
+FUSION = {"6axis": bench.FusionParams(mode="6axis")}
 
 
 @cache
@@ -74,12 +74,12 @@ def test_transitions_within_0_2_s_and_true_generator_chosen(config: str, seed: i
     assert r["generator"] == r["true_generator"]
 
 
-def test_six_axis_angle_targets_without_the_arm() -> None:
-    """6-axis fusion (no magnetometer): the sagittal angles do not need the heading. The arm is left out: its
-    calibration sign is taken from the trunk through the fused headings, which 6-axis fusion leaves mutually
-    arbitrary, so it flips on some seeds (13 deg RMS on 2 of 8 benchmark seeds; reported, not fixed here)."""
-    r = chain("6axis_no_arm", 201)
-    assert len(r["segment_rms_deg"]) == 3 and max(r["segment_rms_deg"].values()) <= 1.0, r["segment_rms_deg"]
+def test_six_axis_angle_targets() -> None:
+    """6-axis fusion (no magnetometer): the sagittal angles do not need the heading, the arm included (its
+    calibration sign comes from its rate correlating with the trunk's, not from the mutually arbitrary 6-axis
+    headings; 0.59 deg worst over benchmark seeds 101-108)."""
+    r = chain("6axis", 201)
+    assert len(r["segment_rms_deg"]) == 4 and max(r["segment_rms_deg"].values()) <= 1.0, r["segment_rms_deg"]
     assert max(r["joint_rms_deg"].values()) <= 1.5, r["joint_rms_deg"]
     assert r["n_missed"] == 0 and r["max_edge_err_s"] <= 0.2
 
