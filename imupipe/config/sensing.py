@@ -172,8 +172,16 @@ class AnglesConfig(_Section):
     static_search_s: float = Field(
         default=15.0,
         gt=0,
-        description="[s] The still run must start within this time of the first sample.",
+        description="[s] The first still run must start within this time of the first sample (when it is seated, "
+        "the first standing still run after it is taken, wherever it starts).",
         examples=[15.0],
+    )
+    static_min_rise_m: float = Field(
+        default=0.1,
+        gt=0,
+        description="[m] Height change of the sensors across a movement that tells seated from standing still "
+        "runs (from the accelerometers).",
+        examples=[0.1],
     )
     static_gyro_max_rad_s: float = Field(
         default=0.15,

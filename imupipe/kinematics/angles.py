@@ -2,7 +2,8 @@
 
 Pipeline per segment with a sensor (:func:`compute_angles_from_orientations`):
 
-1. static upright window, common to all sensors (:mod:`.static`);
+1. static upright window, common to all sensors (:mod:`.static`): the first still window, or a later one when
+   the accelerometers show that the first is seated (the body rises after it);
 2. ``sensor_from_segment`` from the static vertical and the functional mediolateral axis (:mod:`.calibration`,
    seed 004 eq. 6.1 made automatic);
 3. ``world_from_segment = world_from_sensor * sensor_from_segment`` and the sagittal angle
@@ -36,7 +37,12 @@ from .calibration import sagittal_angle
 from .params import AnglesParams
 from .result import ANGLE_NAMES, AnglesResult
 from .smoothing import kalman_rts
-from .static import angular_rate_in_sensor, find_static_window, tilt_rate_in_sensor
+from .static import (
+    angular_rate_in_sensor,
+    choose_static_window,
+    tilt_rate_in_sensor,
+    vertical_acceleration_in_world,
+)
 
 UP = np.array([0.0, 0.0, 1.0])
 Y = np.array([0.0, 1.0, 0.0])
@@ -95,7 +101,8 @@ def compute_angles_from_orientations(
         params: Settings; default :class:`AnglesParams`.
         gyr_in_sensor_by_segment: Optional raw gyro (N, 3) [rad/s] for the still test (else rates from the
             orientations).
-        acc_in_sensor_by_segment: Optional raw specific force (N, 3) [m/s^2] for the still test.
+        acc_in_sensor_by_segment: Optional raw specific force (N, 3) [m/s^2] for the still test and the posture
+            of the still windows (height change of each movement, with the fused orientation).
         device_id_by_segment: Optional device IDs for the calibration report.
         shared_heading_segments: Segments whose heading refers to the common magnetic north (9-axis fusion);
             None = all. Axes are borrowed only between two of them (see :mod:`.body_calibration`).
@@ -129,7 +136,8 @@ def compute_angles_from_orientations(
     acc_norm = {s: np.linalg.norm(acc[s], axis=1) for s in segs if s in acc} or None
     if not segs:
         raise CalibrationError("angles: no sensor mapped to any of the segments shank, thigh, trunk, arm")
-    window = find_static_window(t, gyro_norm, acc_norm, params)
+    vertical_acc = {s: vertical_acceleration_in_world(rot[s], acc[s], ok[s]) for s in segs if s in acc}
+    window, window_evidence = choose_static_window(t, gyro_norm, acc_norm, params, vertical_acc)
     cal, reasons = calibrate_body(
         rot, ok, omega, dt_s, window, params, device_id_by_segment or {}, shared_heading_segments
     )
@@ -210,6 +218,7 @@ def compute_angles_from_orientations(
         "heading_offset_rad": heading_offset,
         "measurement_std_rad": {s: float(np.sqrt(np.median(variance[s]))) for s in calibrated},
         "calibration_std_rad": {s: float(np.sqrt(calibration_var[s])) for s in calibrated},
+        "static_window": window_evidence,
         "notes": notes,
     }
     wfs = {}

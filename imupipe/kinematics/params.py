@@ -14,7 +14,13 @@ class AnglesParams:
     Attributes:
         static_window_s: Explicit static upright window ``(start_s, end_s)`` [s]; None (default) = detect it.
         static_min_duration_s: Shortest still run accepted as the static pose [s]; typical 1.0.
-        static_search_s: The still run must start within this time of the first sample [s]; typical 15.
+        static_search_s: The first still run must start within this time of the first sample [s]; typical 15.
+            When it is seated (see ``static_min_rise_m``), the first standing still run after it is taken,
+            wherever it starts.
+        static_min_rise_m: Height change of the sensors across a movement between two still runs that tells
+            seated from standing [m]: a still run followed by a descent or preceded by a rise of at least this is
+            standing, the opposite seated (:mod:`imupipe.kinematics.static`). 0.1: a sit-to-stand lifts the
+            mid-thigh sensor ~0.15-0.2 m and the trunk and arm sensors ~0.3-0.45 m, the shank sensor ~0.02 m.
         static_gyro_max_rad_s: Still when the smoothed angular rate norm is below this [rad/s]; 0.15 allows the
             sway of quiet standing (~0.05 rad/s) and gyro bias.
         static_acc_tol_mps2: Still when the smoothed | |acc| - g | is below this [m/s^2]; 0.5.
@@ -45,6 +51,7 @@ class AnglesParams:
     static_window_s: tuple[float, float] | None = None
     static_min_duration_s: float = 1.0
     static_search_s: float = 15.0
+    static_min_rise_m: float = 0.1
     static_gyro_max_rad_s: float = 0.15
     static_acc_tol_mps2: float = 0.5
     static_smoothing_s: float = 0.2
@@ -65,6 +72,7 @@ class AnglesParams:
             "static_min_duration_s",
             "static_gyro_max_rad_s",
             "static_acc_tol_mps2",
+            "static_min_rise_m",
             "moving_rate_min_rad_s",
             "jerk_psd_rad2_s5",
             "max_axis_eigen_ratio",

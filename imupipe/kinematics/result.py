@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from ..conventions import JOINTS, SEGMENTS
+from ..jsonsafe import json_ready
 from .calibration import SensorCalibration
 from .static import StaticWindow
 
@@ -43,7 +44,9 @@ class AnglesResult:
         world_from_segment_quat_wxyz: Segment -> (N, 4) calibrated segment orientation, scalar first.
         diagnostics: ``heading_offset_rad`` (per joint, median heading difference between the parent's and the
             child's mediolateral axes: the fused headings' inconsistency), ``measurement_std_rad`` and
-            ``calibration_std_rad`` per segment, ``notes``.
+            ``calibration_std_rad`` per segment, ``static_window`` (why this static window: the posture cue and
+            the height changes [m] of the movements between still windows, see
+            :func:`imupipe.kinematics.static.choose_static_window`), ``notes``.
     """
 
     time_s: np.ndarray
@@ -79,12 +82,14 @@ class AnglesResult:
         )
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary: availability, reasons, calibration residuals, static window."""
+        """JSON-ready summary: availability, reasons, calibration residuals, static window (with the evidence of
+        its posture: ``static_window_evidence``, height changes in metres)."""
         return {
             "available": list(self.available),
             "unavailable": dict(self.unavailable),
             "static_window_s": [self.static_window.start_s, self.static_window.end_s],
             "static_window_source": self.static_window.source,
+            "static_window_evidence": json_ready(self.diagnostics.get("static_window", {})),
             "calibration": {seg: cal.to_dict() for seg, cal in self.calibration.items()},
             "heading_offset_deg": {
                 k: float(np.degrees(v)) for k, v in self.diagnostics.get("heading_offset_rad", {}).items()

@@ -14,6 +14,9 @@ from imupipe.conventions import JOINTS, SEGMENTS
 #: Coordinate names a motion generator may be (joints first, then segments).
 COORDINATE_NAMES: tuple[str, ...] = (*JOINTS, *SEGMENTS)
 
+#: Postures a trial may start in (``SynthConfig.initial_posture``).
+INITIAL_POSTURES: tuple[str, ...] = ("standing", "seated")
+
 #: Default device ID of the sensor on each segment (8 hex digits, like MTw Awinda IDs).
 DEFAULT_DEVICE_IDS: dict[str, str] = {
     "shank": "00B4A1C2",
@@ -66,7 +69,12 @@ class SynthConfig:
         seed: Seed of every random draw (mounts, jitter, noise, bias, artefacts, drops). Typical 0.
         rate_hz: Sample rate of the simulated MTw [Hz]. Typical 100.
         n_repetitions: Cycles of stand-to-sit, seated rest, sit-to-stand, standing rest. Typical 3.
-        initial_standing_s: Static standing before the first transition [s] (>= 3 for calibration). Typical 5.
+        initial_standing_s: Static rest before the first transition [s] (>= 3 for calibration): standing, or
+            seated when ``initial_posture`` is ``"seated"``. Typical 5.
+        initial_posture: ``"standing"`` (default): the trial starts standing and each repetition is stand-to-sit,
+            seated rest, sit-to-stand, standing rest. ``"seated"``: it starts seated (as real recordings often
+            do) and each repetition is sit-to-stand, standing rest, stand-to-sit, seated rest, so the trial also
+            ends seated; there is one seated pose more than repetitions (the initial one).
         stand_to_sit_s, seated_rest_s, sit_to_stand_s, standing_rest_s: Nominal phase durations [s].
         duration_jitter: Relative jitter of each duration [-]; 0 = identical repetitions. Typical 0.1.
         amplitude_jitter_rad: Std of the per-repetition change of the seated pose (every joint) [rad]; 0 = the
@@ -112,6 +120,7 @@ class SynthConfig:
     rate_hz: float = 100.0
     n_repetitions: int = 3
     initial_standing_s: float = 5.0
+    initial_posture: str = "standing"
     stand_to_sit_s: float = 2.5
     seated_rest_s: float = 3.5
     sit_to_stand_s: float = 2.2
@@ -150,6 +159,10 @@ class SynthConfig:
             problems.append(f"n_repetitions must be >= 0, got {self.n_repetitions}")
         if self.initial_standing_s < 0.5:
             problems.append(f"initial_standing_s must be >= 0.5, got {self.initial_standing_s}")
+        if self.initial_posture not in INITIAL_POSTURES:
+            problems.append(
+                f"initial_posture must be one of {INITIAL_POSTURES}, got {self.initial_posture!r}"
+            )
         for name in ("stand_to_sit_s", "sit_to_stand_s", "seated_rest_s", "standing_rest_s"):
             if getattr(self, name) <= 0:
                 problems.append(f"{name} must be > 0, got {getattr(self, name)}")

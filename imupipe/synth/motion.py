@@ -122,15 +122,18 @@ class Motion:
 
     Attributes:
         generator: Name of the coordinate θ (``thigh``...).
-        transitions: In time order; rests lie between them (standing before the first).
-        seated_poses: (n_repetitions, 4) joint angles during each seated rest [rad].
-        end_s: End of the last standing rest [s].
+        transitions: In time order; rests lie between them (before the first: ``initial_posture``).
+        seated_poses: (n_seated_rests, 4) joint angles during each seated rest, in time order [rad]: one per
+            repetition, plus the initial rest first when the trial starts seated.
+        end_s: End of the last rest [s].
+        initial_posture: ``"standing"`` or ``"seated"``: the rest before the first transition.
     """
 
     generator: str
     transitions: tuple[Transition, ...]
     seated_poses: np.ndarray
     end_s: float
+    initial_posture: str = "standing"
 
     def evaluate(self, time_s: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Joint angles, rates and accelerations, each (N, 4) [rad, rad/s, rad/s^2], and θ (N,) [rad]."""
@@ -138,10 +141,14 @@ class Motion:
         q = np.zeros((t.size, 4))
         qd = np.zeros_like(q)
         qdd = np.zeros_like(q)
+        seated_start = self.initial_posture == "seated"
+        if seated_start:
+            first = self.transitions[0].start_s if self.transitions else np.inf
+            q[t <= first] = self.seated_poses[0]
         for i, tr in enumerate(self.transitions):
             if tr.kind == STAND_TO_SIT:  # seated after this transition until the next one starts
                 nxt = self.transitions[i + 1].start_s if i + 1 < len(self.transitions) else np.inf
-                q[(t >= tr.end_s) & (t <= nxt)] = self.seated_poses[i // 2]
+                q[(t >= tr.end_s) & (t <= nxt)] = self.seated_poses[i // 2 + int(seated_start)]
             inside = (t > tr.start_s) & (t < tr.end_s)
             if not np.any(inside):
                 continue
@@ -167,16 +174,24 @@ def build_motion(
     initial_standing_s: float,
     durations_s: np.ndarray,
     seated_offsets_rad: np.ndarray,
+    initial_posture: str = "standing",
 ) -> Motion:
-    """Lay out the trial: standing, then per repetition stand-to-sit, seated, sit-to-stand, standing.
+    """Lay out the trial: standing, then per repetition stand-to-sit, seated, sit-to-stand, standing; or, with
+    ``initial_posture="seated"``, seated, then per repetition sit-to-stand, standing, stand-to-sit, seated.
 
     Args:
         generator: Coordinate name of θ.
-        initial_standing_s: Standing before the first transition [s].
+        initial_standing_s: Rest before the first transition [s] (in ``initial_posture``).
         durations_s: (n_repetitions, 4) durations of stand-to-sit, seated rest, sit-to-stand, standing rest [s].
-        seated_offsets_rad: (n_repetitions, 4) change of each repetition's seated pose from nominal [rad];
-            blended in linearly along the path (u), so both transitions of a repetition meet at the same pose.
+        seated_offsets_rad: (n_seated_rests, 4) change of each seated rest's pose from nominal [rad], in time
+            order: n_repetitions rows, one more (the initial rest first) for a seated start. Blended in linearly
+            along the path (u), so the two transitions on either side of a seated rest meet at the same pose.
+        initial_posture: ``"standing"`` (default) or ``"seated"``.
     """
+    if initial_posture == "seated":
+        return _build_seated_start(generator, initial_standing_s, durations_s, seated_offsets_rad)
+    if initial_posture != "standing":
+        raise ValueError(f"initial_posture must be 'standing' or 'seated', got {initial_posture!r}")
     transitions: list[Transition] = []
     seated = []
     t = float(initial_standing_s)
@@ -192,6 +207,33 @@ def build_motion(
             transitions.append(Transition(kind, t, t + dur, th0, th1, coeffs))
             t += dur + (d_seat if kind == STAND_TO_SIT else d_stand)
     return Motion(generator, tuple(transitions), np.array(seated).reshape(-1, 4), t)
+
+
+def _build_seated_start(
+    generator: str, initial_seated_s: float, durations_s: np.ndarray, seated_offsets_rad: np.ndarray
+) -> Motion:
+    """The seated-start layout of :func:`build_motion`: repetition r rises from seated pose r and sits down
+    into seated pose r + 1 (its durations are the same columns as a standing start's, in the order of use)."""
+    offsets = np.asarray(seated_offsets_rad, dtype=float).reshape(-1, 4)
+    n_rep = durations_s.shape[0]
+    if offsets.shape[0] != n_rep + 1:
+        raise ValueError(f"a seated start needs {n_rep + 1} seated offsets, got {offsets.shape[0]}")
+    seated = [nominal_joint_nodes(STAND_TO_SIT)[-1] + off for off in offsets]
+    transitions: list[Transition] = []
+    t = float(initial_seated_s)
+    for rep in range(n_rep):
+        d_down, d_seat, d_up, d_stand = (float(x) for x in durations_s[rep])
+        for kind, dur, rest, offset in (
+            (SIT_TO_STAND, d_up, d_stand, offsets[rep]),
+            (STAND_TO_SIT, d_down, d_seat, offsets[rep + 1]),
+        ):
+            nodes = nominal_joint_nodes(kind) + _U_NODES[:, None] * offset[None, :]
+            coeffs = vhc_coefficients(nodes, generator)
+            th_seat = float(coordinate_values(nodes[-1], generator))
+            th0, th1 = (0.0, th_seat) if kind == STAND_TO_SIT else (th_seat, 0.0)
+            transitions.append(Transition(kind, t, t + dur, th0, th1, coeffs))
+            t += dur + rest
+    return Motion(generator, tuple(transitions), np.array(seated).reshape(-1, 4), t, "seated")
 
 
 def transition_bump(

@@ -110,7 +110,10 @@ def _durations(cfg: SynthConfig) -> tuple[np.ndarray, np.ndarray]:
     rng = _rng(cfg.seed, 1)
     nominal = np.array([cfg.stand_to_sit_s, cfg.seated_rest_s, cfg.sit_to_stand_s, cfg.standing_rest_s])
     jitter = rng.uniform(-cfg.duration_jitter, cfg.duration_jitter, size=(cfg.n_repetitions, 4))
-    offsets = rng.standard_normal((cfg.n_repetitions, 4)) * cfg.amplitude_jitter_rad
+    # A seated start has one seated rest more than repetitions (the initial one); drawn after the jitter, so the
+    # durations of a seated start equal those of a standing start with the same seed.
+    n_seated = cfg.n_repetitions + (1 if cfg.initial_posture == "seated" else 0)
+    offsets = rng.standard_normal((n_seated, 4)) * cfg.amplitude_jitter_rad
     return nominal[None, :] * (1.0 + jitter), offsets
 
 
@@ -162,6 +165,7 @@ def generate_trial(cfg: SynthConfig) -> SynthTrial:
     mot = motion.build_motion(
         generator=cfg.generator,
         initial_standing_s=cfg.initial_standing_s,
+        initial_posture=cfg.initial_posture,
         durations_s=durations,
         seated_offsets_rad=offsets,
     )

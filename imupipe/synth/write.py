@@ -62,6 +62,10 @@ def _csv(header: list[str], data: np.ndarray) -> str:
 
 def _config_json(cfg: SynthConfig) -> dict[str, Any]:
     d = dataclasses.asdict(cfg)
+    if d["initial_posture"] == "standing":
+        # Written only when not the default, so that a default trial's files (the bundled demo among them) stay
+        # identical to those written before the field existed.
+        del d["initial_posture"]
     d["sensors"] = [dataclasses.asdict(s) for s in cfg.sensors]
     return d
 

@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from imupipe.errors import MotionGeneratorError
+from imupipe.jsonsafe import json_ready
 from imupipe.motion.generator import GeneratorChoice
 from imupipe.vhc.basis import SyncFunction, constrained_lstsq, legendre_design, monomial_roundoff_bound
 
@@ -80,7 +81,7 @@ class ConstraintFit:
         return out
 
     def to_json(self) -> dict[str, Any]:
-        return _clean({"kind": self.kind, "theta_range": list(self.theta_range),
+        return json_ready({"kind": self.kind, "theta_range": list(self.theta_range),
                        "coefficients": self.coefficients(), "rms_residual_rad": self.rms_residual_rad,
                        "condition_number": self.condition_number, "shape": self.shape(),
                        "monomial_roundoff_rad": self.monomial_roundoff_rad(), **self.diagnostics})
@@ -99,17 +100,6 @@ class VhcResult:
         """The contract's ``vhc.json``."""
         return {"generator": self.generator, "degree": self.degree,
                 "phases": [p.to_json() for p in self.phases], "pooled": [p.to_json() for p in self.pooled]}
-
-
-def _clean(obj: Any) -> Any:
-    """NaN / inf -> None and numpy scalars -> float, for strict JSON."""
-    if isinstance(obj, dict):
-        return {k: _clean(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [_clean(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
 
 
 def fit_constraints(kind: str, theta_rad: np.ndarray, q: Mapping[str, np.ndarray], generator: str, degree: int,

@@ -148,8 +148,10 @@ def test_same_seed_same_trial_other_seed_other_trial():
         {"sensors": ()},
         {"duration_jitter": 0.7},
         {"initial_standing_s": 0},
+        {"initial_posture": "sitting"},
     ],
 )
 def test_invalid_config_is_refused(changes):
-    with pytest.raises(ValueError, match="invalid SynthConfig"):
+    with pytest.raises(ValueError, match="invalid SynthConfig") as err:
         SynthConfig(**changes)
+    assert next(iter(changes)) in str(err.value)  # the message names the field

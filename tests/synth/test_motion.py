@@ -51,6 +51,30 @@ def test_endpoints_are_standing_and_seated_poses(trial):
     assert np.all(trial.q[trial.time_s > mot.transitions[-1].end_s] == 0.0)
 
 
+def test_seated_start_rises_first_and_ends_seated():
+    standing = generate_trial(SynthConfig(seed=3, n_repetitions=2))
+    seated = generate_trial(SynthConfig(seed=3, n_repetitions=2, initial_posture="seated"))
+    mot = seated.motion
+    assert [t.kind for t in mot.transitions] == [SIT_TO_STAND, STAND_TO_SIT] * 2
+    assert mot.seated_poses.shape == (3, 4) and mot.initial_posture == "seated"
+    # Every rest meets the transitions on either side: seated pose k before rise k, after sit k - 1.
+    for i, tr in enumerate(mot.transitions):
+        q, _, _, _ = mot.evaluate(np.array([tr.start_s - 0.1, tr.start_s, tr.end_s, tr.end_s + 0.1]))
+        seated_pose = mot.seated_poses[(i + 1) // 2]
+        rest_before, rest_after = (
+            (seated_pose, np.zeros(4)) if tr.kind == SIT_TO_STAND else (np.zeros(4), seated_pose)
+        )
+        np.testing.assert_allclose(q[:2], [rest_before] * 2, atol=1e-12)
+        np.testing.assert_allclose(q[2:], [rest_after] * 2, atol=1e-12)
+    assert np.all(seated.q[seated.time_s < seated.config.initial_standing_s] == mot.seated_poses[0])
+    assert np.all(seated.q[seated.time_s > mot.transitions[-1].end_s] == mot.seated_poses[-1])
+    assert seated.segment_angles[0, 1] < -1.3  # thigh near horizontal at the start
+    # Same seed, same durations: the trial is the standing one's phases in another order.
+    assert mot.end_s == pytest.approx(standing.motion.end_s, abs=1e-9)
+    up = [t.duration_s for t in mot.transitions if t.kind == SIT_TO_STAND]
+    assert up == pytest.approx([t.duration_s for t in standing.motion.transitions if t.kind == SIT_TO_STAND])
+
+
 def test_rates_match_central_differences(trial):
     rng = np.random.default_rng(0)
     h = 1e-5
