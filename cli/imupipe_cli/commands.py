@@ -119,10 +119,10 @@ def cmd_ingest(args: argparse.Namespace, argv: list[str]) -> int:
 
 
 def cmd_synth(args: argparse.Namespace, argv: list[str]) -> int:
-    from imupipe.synth import synthesize
+    from imupipe.synth import SynthConfig, synthesize
 
-    path = synthesize(Path(args.out), seed=args.seed)
-    _echo(f"synthetic trial (seed {args.seed}) written to {path}")
+    path = synthesize(Path(args.out), seed=args.seed, config=SynthConfig(initial_posture=args.start))
+    _echo(f"synthetic trial (seed {args.seed}, starts {args.start}) written to {path}")
     return 0
 
 

@@ -94,6 +94,26 @@ def test_synth(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert len(list((tmp_path / "s").glob("*.txt"))) == 4
 
 
+def test_synth_seated_start_runs_to_angles_calibrated_standing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``imupipe synth --start seated``, then ``imupipe run`` on it: the angle stage says it skipped the seated
+    first still window and calibrated on the standing one."""
+    trial = tmp_path / "seated"
+    assert main(["synth", "-o", str(trial), "--seed", "5", "--start", "seated"]) == 0
+    assert "starts seated" in capsys.readouterr().out
+    assert json.loads((trial / "truth" / "truth.json").read_text())["config"]["initial_posture"] == "seated"
+    inp = tomllib.loads((trial / "trial.toml").read_text())["input"]
+    sensors = "\n".join(f'{k} = "{v}"' for k, v in inp["sensors"].items())
+    cfg = tmp_path / "seated.toml"
+    cfg.write_text(f'[input]\npath = "seated"\nrate_hz = {inp["rate_hz"]}\n\n[input.sensors]\n{sensors}\n')
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "-o", str(out), "--stop-after", "angles"]) == 0
+    angles = json.loads((out / "summary.json").read_text())["stages"]["angles"]
+    assert angles["static_window_source"] == "detected_standing_after_seated_start"
+    assert "is seated" in angles["static_window_evidence"]["note"]
+
+
 def test_view_save_only(run_dir: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert main(["view", str(run_dir), "--save-only"]) == 0
     assert "readable" in capsys.readouterr().out
