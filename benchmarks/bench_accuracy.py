@@ -273,6 +273,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "vhc_max_deg": max(vhc) if vhc else math.nan,
         "vhc_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows for v in r["vhc_rms_deg_per_phase"]),
         "vhc_phases": sum(len(r["vhc_rms_deg_per_phase"]) for r in rows),
+        "angle_phase_max_deg": max((v for r in rows for v in r["angle_rms_deg_per_phase"]), default=math.nan),
+        "angle_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows for v in r["angle_rms_deg_per_phase"]),
         "pooled_vhc_max_deg": max((v for r in rows for v in r["pooled_vhc_rms_deg_per_phase"]), default=math.nan),
         "pooled_vhc_phase_over_target": sum(v > TARGETS["vhc_deg"] for r in rows
                                             for v in r["pooled_vhc_rms_deg_per_phase"]),  # fmt: skip
@@ -290,8 +292,9 @@ def table(summaries: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
         "| case | seeds | segment RMS max (mean) deg | joint RMS max deg | edge err max (p90) s | start/end bias s "
         "| missed/spurious | generator ok | angles in transitions max deg | angle time offset ms "
+        "| angle input worst per phase deg (phases > 1 deg) "
         "| VHC worst deg (phases > 1 deg) | pooled VHC worst deg (phases > 1 deg) |",
-        "|---|---|---|---|---|---|---|---|---|---|---|---|",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summaries.items():
         seeds = s["seeds"]
@@ -302,6 +305,7 @@ def table(summaries: dict[str, dict[str, Any]]) -> list[str]:
             f"| {s['start_bias_s']:+.2f} / {s['end_bias_s']:+.2f} | {s['missed']}/{s['spurious']} "
             f"| {s['generator_ok']}/{s['n']} ({', '.join(s['generators'])}) | {_fmt(s['transition_max_deg'])} "
             f"| {s['time_offset_ms']:+.0f} "
+            f"| {_fmt(s['angle_phase_max_deg'])} ({s['angle_phase_over_target']}/{s['vhc_phases']}) "
             f"| {_fmt(s['vhc_max_deg'])} ({s['vhc_phase_over_target']}/{s['vhc_phases']}) "
             f"| {_fmt(s['pooled_vhc_max_deg'])} ({s['pooled_vhc_phase_over_target']}/{s['vhc_phases']}) |"
         )
@@ -366,6 +370,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
               "constraint fit; the VHC error along the true motion tracks it phase by phase.",
               "- `angle time offset`: median over segments and seeds of the time shift that best aligns the "
               "angles with the truth in the transitions (negative: the estimate leads).",
+              "- `angle input worst per phase`: per phase, the measured angles' RMS error over the coordinates the "
+              "constraints describe (worst coordinate): what the fit is given. A fit cannot be closer to the truth "
+              "than its input by more than averaging within the phase allows.",
               "- `pooled VHC`: the one constraint per kind (fitted on all repetitions of that kind), evaluated "
               "along each repetition's own true motion: it averages the artefact over repetitions but adds "
               "the true repetition-to-repetition variation.",

@@ -10,7 +10,8 @@ start and end within 0.2 s; the true generator chosen; real pair vs XKF3hm <= 0.
 Target NOT met with the default realistic config: the fitted constraints along the true motion within 1.0 deg
 RMS in every phase (worst 1.9 deg over seeds 101-108, about half of the phases above 1 deg). The cause is the
 synthetic skin-motion artefact (``artefact_rotation_rad`` = 0.03 rad peak per sensor, only during the
-transitions): a sensor-versus-segment rotation that no orientation filter can observe, so the angles are 1-2 deg
+transitions): a sensor-versus-segment rotation that no orientation filter can observe (nor, for a generic time
+course, the accelerometers: ``benchmarks/ARTEFACT.md``), so the angles are 1-2 deg
 off exactly in the phases the constraints are fitted to, and the constraint error equals that input error. The
 tests below pin this down instead of relaxing the target: (a) with the artefact switched off, everything else
 realistic, the 1.0 deg target holds in every phase; (b) with it on, the constraint error per phase tracks the
