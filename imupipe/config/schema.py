@@ -59,10 +59,11 @@ class MotionConfig(_Section):
         default=0.3, gt=0, description="[rad/s] Lower bound of the motion-core threshold.", examples=[0.3]
     )
     min_rest_s: float = Field(
-        default=0.3,
+        default=0.15,
         gt=0,
-        description="[s] Shortest rest; shorter pauses belong to the motion around them.",
-        examples=[0.3],
+        description="[s] Shortest rest; shorter pauses belong to the motion around them (0.3 merges a short "
+        "seated rest of the real tibia recording into the motion around it: 6 of its 7 rises).",
+        examples=[0.15],
     )
     min_transition_s: float = Field(default=0.3, gt=0, description="[s] Shortest transition.", examples=[0.3])
     reversal_k: float = Field(

@@ -52,15 +52,25 @@ class InputConfig(_Section):
 
 
 class FusionConfig(_Section):
-    """Orientation per sensor: error-state Kalman filter with gyro bias, plus an RTS smoother.
+    """Orientation per sensor: error-state Kalman filter with gyro bias, plus an RTS smoother (or, in `onboard`
+    mode, the file's own orientation).
 
     Field names, units and defaults mirror :class:`imupipe.fusion.params.FusionParams` (Xsens MTw Awinda).
     """
 
-    mode: Literal["9axis", "6axis"] = Field(
+    mode: Literal["9axis", "6axis", "onboard"] = Field(
         default="9axis",
-        description="[-] `9axis` uses the magnetometer for heading; `6axis` ignores it (heading from the gyro).",
+        description="[-] `9axis` uses the magnetometer for heading; `6axis` ignores it (heading from the gyro); "
+        "`onboard` runs no filter and takes each file's own (XKF3hm) orientation, for exports without a "
+        "gyroscope (needs Quat, Mat or Roll/Pitch/Yaw columns).",
         examples=["9axis"],
+    )
+    onboard_attitude_std_rad: float = Field(
+        default=0.75 * _DEG,
+        gt=0,
+        description="[rad] `onboard` mode: tilt std given to the on-board orientation (the heading gets "
+        "`mag_heading_std_rad`); MTw dynamic roll/pitch accuracy 0.75 deg RMS.",
+        examples=[0.013],
     )
     gyro_noise_density_rad_s_rthz: float = Field(
         default=0.01 * _DEG,

@@ -1,4 +1,5 @@
-"""Orientation of every sensor of a trial: static initialisation, forward error-state filter, RTS smoother.
+"""Orientation of every sensor of a trial: static initialisation, forward error-state filter, RTS smoother
+(or, in ``"onboard"`` mode, the files' own orientations: :mod:`imupipe.fusion.onboard`).
 
 ``fuse_sensor`` works on plain arrays; ``fuse_trial`` runs it on every sensor of a :class:`SyncedTrial` and
 expresses the result in the trial's global frame (NWU: magnetic north on +x; ENU: north on +y; z up).
@@ -13,13 +14,14 @@ from typing import Any
 
 import numpy as np
 
-from imupipe.errors import CalibrationError, ImupipeError
+from imupipe.errors import CalibrationError, ConfigError, ImupipeError
 from imupipe.fusion import filter as F
 from imupipe.fusion.filter import allocate_forward, forward_pass
 from imupipe.fusion.initial import StaticInit, initialise_from_static
+from imupipe.fusion.onboard import orientation_from_onboard, world_frame_of_onboard
 from imupipe.fusion.params import STANDARD_GRAVITY_MPS2, FusionParams
 from imupipe.fusion.smoother import rts_pass
-from imupipe.io.streams import SyncedTrial
+from imupipe.io.streams import SyncedSensor, SyncedTrial
 
 #: Heading of the horizontal magnetic field in each supported global frame [rad].
 HEADING_OF_NORTH_RAD = {"NWU": 0.0, "ENU": 0.5 * math.pi, "unknown": 0.0}
@@ -36,7 +38,9 @@ class SensorOrientation:
         filtered_quat_wxyz: (N, 4) the forward filter's (causal) orientation.
         acc_flag: (N,) int8: 0 no sample, 1 accelerometer update used, 2 rejected by the gate.
         mag_flag: (N,) int8: same for the magnetometer heading update.
-        stats: ``mode`` (``"6axis"`` also when a 9-axis run has no magnetometer), ``samples``;
+        stats: ``mode`` (``"6axis"`` also when a 9-axis run has no magnetometer; ``"onboard"``: the file's own
+            orientation, with ``source``, ``samples``, ``invalid_rows``, ``onboard_global_frame`` and its
+            ``onboard_global_frame_source`` only), ``samples``;
             ``acc_innovation_mean_mps2`` (world x, y), ``acc_innovation_rms_mps2`` (RMS of the horizontal
             innovation's norm), ``acc_nis_mean`` (2 dof: ~2 when the noise model is consistent),
             ``acc_gated_fraction``; in 9-axis mode the same for the heading (``mag_innovation_mean_rad``,
@@ -150,9 +154,14 @@ def fuse_sensor(
         heading_ref_rad: Heading of the horizontal magnetic field in the world frame [rad] (0 = north on +x).
 
     Raises:
+        ConfigError: ``params.mode`` is ``"onboard"`` (no filter to run: see :func:`fuse_trial`).
         ImupipeError: Mismatched shapes or a time base that is not strictly increasing.
         CalibrationError: No usable sample.
     """
+    if params.mode == "onboard":
+        raise ConfigError(
+            'fusion: fuse_sensor runs the filter; mode "onboard" takes the file\'s orientation (use fuse_trial)'
+        )
     t = np.ascontiguousarray(time_s, dtype=float)
     acc = np.ascontiguousarray(acc_in_sensor_mps2, dtype=float)
     gyr = np.ascontiguousarray(gyr_in_sensor_rad_s, dtype=float)
@@ -217,6 +226,41 @@ def fuse_sensor(
     )
 
 
+def _require_filter_streams(dev: str, sensor: SyncedSensor) -> None:
+    """Raise when the filter lacks a stream; name the on-board orientation when the file has one, because
+    switching to it is the user's decision (it is another estimator), never made silently."""
+    missing = [
+        name
+        for name, value in (("accelerometer", sensor.acc_in_sensor_mps2), ("gyroscope", sensor.gyr_in_sensor_rad_s))
+        if value is None
+    ]
+    if not missing:
+        return
+    what = " or ".join(missing)
+    if sensor.global_from_sensor_quat_wxyz is not None:
+        raise CalibrationError(
+            f"fusion: sensor {dev} has no {what} stream; its file has the on-board orientation: set [fusion] "
+            'mode = "onboard" to use it',
+            device_id=dev,
+        )
+    raise CalibrationError(
+        f"fusion: sensor {dev} has no {what} stream (the filter needs Acc_X..Z and Gyr_X..Z) and no on-board "
+        "orientation",
+        device_id=dev,
+    )
+
+
+def _onboard_trial(trial: SyncedTrial, params: FusionParams) -> FusionResult:
+    """``"onboard"`` mode: every sensor's file orientation in the z-up world (see :mod:`.onboard`)."""
+    frame, world_from_global, evidence = world_frame_of_onboard(trial)
+    sensors = {
+        dev: orientation_from_onboard(s, params, world_from_global, evidence) for dev, s in trial.sensors.items()
+    }
+    return FusionResult(
+        time_s=np.asarray(trial.time_s, dtype=float), sensors=sensors, global_frame=frame, params=params
+    )
+
+
 def fuse_trial(trial: SyncedTrial, params: FusionParams | None = None, *, workers: int = 1) -> FusionResult:
     """Run :func:`fuse_sensor` on every sensor of ``trial``; quaternions are world_from_sensor in the trial's
     global frame (``"unknown"`` is treated as NWU).
@@ -226,14 +270,20 @@ def fuse_trial(trial: SyncedTrial, params: FusionParams | None = None, *, worker
         params: Filter settings (defaults: :class:`FusionParams`).
         workers: Threads, one sensor each (the numba kernels release the GIL); 1 runs sequentially.
 
+    In ``"onboard"`` mode no filter runs: each sensor's orientation is its file's on-board estimate
+    (:mod:`imupipe.fusion.onboard`), with the same result type.
+
     Raises:
-        CalibrationError: A sensor has no accelerometer or gyro stream, or no usable sample.
+        CalibrationError: A sensor has no accelerometer or gyro stream (the message points at ``"onboard"`` mode
+            when its file has an on-board orientation), or no usable sample; in ``"onboard"`` mode, a sensor
+            without an on-board orientation.
     """
     params = params or FusionParams()
+    if params.mode == "onboard":
+        return _onboard_trial(trial, params)
     frame = trial.global_frame if trial.global_frame in HEADING_OF_NORTH_RAD else "unknown"
     for dev, sensor in trial.sensors.items():
-        if sensor.acc_in_sensor_mps2 is None or sensor.gyr_in_sensor_rad_s is None:
-            raise CalibrationError(f"fusion: sensor {dev} has no accelerometer or gyroscope stream", device_id=dev)
+        _require_filter_streams(dev, sensor)
 
     def one(dev: str) -> SensorOrientation:
         s = trial.sensors[dev]

@@ -25,8 +25,13 @@ class FusionParams:
     """Settings of :func:`imupipe.fusion.fuse_sensor` / :func:`imupipe.fusion.fuse_trial`.
 
     Attributes:
-        mode: ``"9axis"`` (gyro + accelerometer + magnetometer heading) or ``"6axis"`` (no magnetometer: the
-            heading starts at the sensor's initial horizontal x axis and is integrated from the gyro).
+        mode: ``"9axis"`` (gyro + accelerometer + magnetometer heading), ``"6axis"`` (no magnetometer: the
+            heading starts at the sensor's initial horizontal x axis and is integrated from the gyro) or
+            ``"onboard"`` (no filter: each sensor's orientation is its file's on-board XKF3hm estimate, turned
+            into the z-up world; for exports without a gyroscope, see :mod:`imupipe.fusion.onboard`).
+        onboard_attitude_std_rad: ``"onboard"`` mode: 1-sigma tilt (roll/pitch) error of the on-board
+            orientation [rad], reported as its attitude std about the world x and y axes (the heading axis gets
+            ``mag_heading_std_rad``); 0.75 deg, the MTw's dynamic roll/pitch accuracy (RMS).
         gyro_noise_density_rad_s_rthz: Gyroscope white-noise density [rad/s/sqrt(Hz)]; MTw: 0.01 deg/s/sqrt(Hz).
             Sets the angle random walk of the prediction, Q_theta = density^2 * dt.
         gyro_scale_std: Relative error of the measured rate (residual scale factor, cross-axis sensitivity,
@@ -67,6 +72,7 @@ class FusionParams:
     """
 
     mode: str = "9axis"
+    onboard_attitude_std_rad: float = 0.75 * DEG
     gyro_noise_density_rad_s_rthz: float = 0.01 * DEG
     gyro_scale_std: float = 0.003
     gyro_bias_random_walk_rad_s2_rthz: float = 2e-5
@@ -86,9 +92,10 @@ class FusionParams:
     smoother: bool = True
 
     def __post_init__(self) -> None:
-        if self.mode not in ("9axis", "6axis"):
-            raise ConfigError(f"fusion.mode must be '9axis' or '6axis', got {self.mode!r}")
+        if self.mode not in ("9axis", "6axis", "onboard"):
+            raise ConfigError(f"fusion.mode must be '9axis', '6axis' or 'onboard', got {self.mode!r}")
         positive = (
+            "onboard_attitude_std_rad",
             "gyro_noise_density_rad_s_rthz",
             "gyro_bias_random_walk_rad_s2_rthz",
             "acc_noise_density_mps2_rthz",
@@ -119,5 +126,5 @@ class FusionParams:
 
     @property
     def use_mag(self) -> bool:
-        """True in 9-axis mode."""
+        """True in 9-axis mode (the on-board estimate of ``"onboard"`` mode used its own magnetometer)."""
         return self.mode == "9axis"

@@ -89,6 +89,7 @@ def compute_angles_from_orientations(
     acc_in_sensor_by_segment: dict[str, np.ndarray] | None = None,
     device_id_by_segment: dict[str, str] | None = None,
     shared_heading_segments: Collection[str] | None = None,
+    unsmoothed_segments: Collection[str] | None = None,
 ) -> AnglesResult:
     """Angles from per-segment fused orientations (no fusion or trial objects needed).
 
@@ -106,6 +107,9 @@ def compute_angles_from_orientations(
         device_id_by_segment: Optional device IDs for the calibration report.
         shared_heading_segments: Segments whose heading refers to the common magnetic north (9-axis fusion);
             None = all. Axes are borrowed only between two of them (see :mod:`.body_calibration`).
+        unsmoothed_segments: Segments whose orientation is an outside estimate with per-sample noise (the
+            on-board orientation of ``"onboard"`` fusion): their angular rate for the functional axis is a wider
+            central difference (``static_smoothing_s``). None: none.
 
     Raises:
         CalibrationError: No static pose, or no segment could be calibrated (or any, with ``strict``).
@@ -121,11 +125,17 @@ def compute_angles_from_orientations(
     rot: dict[str, Rotation] = {}
     ok: dict[str, np.ndarray] = {}
     omega: dict[str, np.ndarray] = {}
-    for seg in segs:
-        rot[seg], ok[seg] = _rotation_allowing_nan(world_from_sensor_quat_wxyz_by_segment[seg])
-        omega[seg] = angular_rate_in_sensor(t, rot[seg], max(1, int(round(0.02 / dt_s))), ok[seg])
     gyr = gyr_in_sensor_by_segment or {}
     still_half_width = max(1, int(round(0.5 * params.static_smoothing_s / dt_s)))
+    for seg in segs:
+        rot[seg], ok[seg] = _rotation_allowing_nan(world_from_sensor_quat_wxyz_by_segment[seg])
+        # An unsmoothed orientation (the on-board estimate of "onboard" fusion) carries per-sample noise that no
+        # smoother of ours removed: differentiated over 2 x 0.02 s, 0.01 rad of it reaches ~0.35 rad/s and
+        # swamps moving_rate_min_rad_s in the functional axis; the still test's wider difference
+        # (2 x static_smoothing_s / 2) keeps it ~5 times lower and barely blurs a transition.
+        noisy = seg in (unsmoothed_segments or ())
+        half_width = still_half_width if noisy else max(1, int(round(0.02 / dt_s)))
+        omega[seg] = angular_rate_in_sensor(t, rot[seg], half_width, ok[seg])
     gyro_norm = {
         s: np.linalg.norm(gyr[s], axis=1)
         if s in gyr
@@ -135,7 +145,12 @@ def compute_angles_from_orientations(
     acc = acc_in_sensor_by_segment or {}
     acc_norm = {s: np.linalg.norm(acc[s], axis=1) for s in segs if s in acc} or None
     if not segs:
-        raise CalibrationError("angles: no sensor mapped to any of the segments shank, thigh, trunk, arm")
+        # Name what was mapped: an OpenSense mapping gives model frames (tibia_r_imu...), not our segments.
+        mapped = ", ".join(sorted(world_from_sensor_quat_wxyz_by_segment)) or "nothing"
+        raise CalibrationError(
+            f"angles: no sensor mapped to any of the segments shank, thigh, trunk, arm (mapped: {mapped}); map "
+            'device IDs to segments in [input.sensors], e.g. <device ID> = "shank"'
+        )
     vertical_acc = {s: vertical_acceleration_in_world(rot[s], acc[s], ok[s]) for s in segs if s in acc}
     window, window_evidence = choose_static_window(t, gyro_norm, acc_norm, params, vertical_acc)
     cal, reasons = calibrate_body(
@@ -270,6 +285,7 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
     acc: dict[str, np.ndarray] = {}
     devices: dict[str, str] = {}
     shared_heading: list[str] = []
+    unsmoothed: list[str] = []
     notes: list[str] = []
     for dev in sorted(trial.segment_of_sensor):
         seg = str(trial.segment_of_sensor[dev]).strip().lower()
@@ -285,8 +301,11 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
         if std is not None:
             stds[seg] = np.asarray(std, dtype=float)
         devices[seg] = dev
-        if (getattr(so, "stats", None) or {}).get("mode", "9axis") != "6axis":
+        mode = (getattr(so, "stats", None) or {}).get("mode", "9axis")
+        if mode != "6axis":  # 9-axis and on-board (XKF3hm uses its magnetometer) headings share north
             shared_heading.append(seg)
+        if mode == "onboard":
+            unsmoothed.append(seg)
         sensor = trial.sensors.get(dev)
         if sensor is not None and sensor.gyr_in_sensor_rad_s is not None:
             gyr[seg] = sensor.gyr_in_sensor_rad_s
@@ -302,6 +321,7 @@ def compute_angles(trial: Any, fusion: Any, params: AnglesParams | None = None) 
         acc_in_sensor_by_segment=acc,
         device_id_by_segment=devices,
         shared_heading_segments=shared_heading,
+        unsmoothed_segments=unsmoothed,
     )
     diagnostics = dict(result.diagnostics, notes=notes + list(result.diagnostics.get("notes", [])))
     return replace(result, diagnostics=diagnostics)

@@ -1,11 +1,15 @@
-"""Stage 2, fusion: each sensor's orientation (error-state Kalman filter + RTS smoother) -> orientations.sto."""
+"""Stage 2, fusion: each sensor's orientation (error-state Kalman filter + RTS smoother, or the files' on-board
+orientation in ``onboard`` mode) -> orientations.sto."""
 
 from __future__ import annotations
 
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from imupipe.config import Config
+from imupipe.errors import CalibrationError
 from imupipe.pipeline.base import Stage, StageResult, plain
 from imupipe.pipeline.params import params_from
 
@@ -20,7 +24,14 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     trial = inputs["ingest"]
     fusion = fuse_trial(trial, params_from(cfg.fusion, FusionParams))
     quats = {f"{dev}_imu": s.world_from_sensor_quat_wxyz for dev, s in fusion.sensors.items()}
-    write_orientations_sto(out_dir / OUTPUT, fusion.time_s, quats, trial.rate_hz)
+    # OpenSim cannot read a NaN quaternion; rows without an orientation (dropped packets in "onboard" mode,
+    # where nothing bridges them) are left out of the table rather than invented.
+    rows = np.logical_and.reduce([np.all(np.isfinite(q), axis=1) for q in quats.values()])
+    if not rows.any():
+        raise CalibrationError(f"fusion: no sample time at which every sensor has an orientation ({OUTPUT})")
+    write_orientations_sto(
+        out_dir / OUTPUT, fusion.time_s[rows], {k: q[rows] for k, q in quats.items()}, trial.rate_hz
+    )
     stats = {dev: plain(getattr(s, "stats", {})) for dev, s in fusion.sensors.items()}
     acc = [
         s.get("acc_gated_fraction") for s in stats.values() if isinstance(s.get("acc_gated_fraction"), float)
@@ -28,7 +39,9 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     mag = [
         s.get("mag_gated_fraction") for s in stats.values() if isinstance(s.get("mag_gated_fraction"), float)
     ]
-    headline = {"sensors": len(stats), "mode": cfg.fusion.mode}
+    headline: dict[str, Any] = {"sensors": len(stats), "mode": cfg.fusion.mode}
+    if not rows.all():
+        headline["rows_without_orientation"] = int((~rows).sum())
     if acc:
         headline["max_acc_gated_fraction"] = max(acc)
     if mag:
@@ -44,8 +57,10 @@ def log(rec: Any, fusion: Any, cfg: Config) -> None:
 
 STAGE = Stage(
     name="fusion",
-    description="Fuse acc/gyr/mag into each sensor's orientation (Kalman filter + RTS smoother)",
-    version=1,
+    description="Fuse acc/gyr/mag into each sensor's orientation (Kalman filter + RTS smoother), or take the "
+    "files' on-board orientation (mode onboard)",
+    # 2: "onboard" mode; orientations.sto leaves out rows without an orientation.
+    version=2,
     sections=("fusion",),
     needs=("ingest",),
     library=(("imupipe.fusion", "fuse_trial"), ("imupipe.io.opensense", "write_orientations_sto")),

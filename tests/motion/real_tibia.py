@@ -6,7 +6,13 @@ from pathlib import Path
 
 import numpy as np
 
-REAL = Path("/work/shared/data/xsens/opensim_fixtures/MT_012005D6-000_sit_to_stand-000_00B421ED.txt")
+REAL = (
+    Path(__file__).resolve().parents[1]
+    / "fixtures"
+    / "xsens"
+    / "opensim_fixtures"
+    / "MT_012005D6-000_sit_to_stand-000_00B421ED.txt"
+)
 
 
 def tibia_inclination():
