@@ -187,6 +187,12 @@ class ControlConfig(_Section):
         description="[N m] Torque saturation per actuated joint; None: unlimited.",
         examples=[150.0],
     )
+    shoulder_if_unmeasured_rad: float = Field(
+        default=0.0,
+        description="[rad] Shoulder angle (arm relative to the trunk, contract sign) the model holds when no arm "
+        "sensor measured it; 0: arms along the trunk. Reported in control.json held_joints.",
+        examples=[0.0],
+    )
     riccati_tol: float = Field(
         default=1e-8,
         gt=0,

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -80,6 +80,24 @@ class AnglesResult:
         return tuple(  # type: ignore[return-value]
             np.column_stack([np.asarray(d[n], dtype=float) for n in names]) for d in (self.q, self.qd, self.qdd)
         )
+
+    def with_held_shoulder(self, shoulder_rad: float) -> AnglesResult:
+        """A copy in which an unmeasured shoulder (no arm sensor) is held at ``shoulder_rad`` [rad] relative to the
+        trunk: ``shoulder`` constant, its rates zero, ``arm = trunk + shoulder``, its std zero (a choice, not a
+        measurement). The copy is unchanged when the shoulder was measured or the trunk is missing."""
+        if "shoulder" in self.available or "trunk" not in self.available:
+            return self
+        n = self.time_s.shape[0]
+        held = np.full(n, float(shoulder_rad))
+        zero = np.zeros(n)
+        q = {**self.q, "shoulder": held, "arm": self.q["trunk"] + held}
+        qd = {**self.qd, "shoulder": zero, "arm": self.qd["trunk"]}
+        qdd = {**self.qdd, "shoulder": zero, "arm": self.qdd["trunk"]}
+        q_std = {**self.q_std, "shoulder": zero, "arm": self.q_std["trunk"]}
+        unavailable = {k: v for k, v in self.unavailable.items() if k not in ("shoulder", "arm")}
+        names = set(self.available) | {"shoulder", "arm"}
+        available = tuple(k for k in ANGLE_NAMES if k in names)
+        return replace(self, q=q, qd=qd, qdd=qdd, q_std=q_std, available=available, unavailable=unavailable)
 
     def summary(self) -> dict[str, Any]:
         """JSON-ready summary: availability, reasons, calibration residuals, static window (with the evidence of

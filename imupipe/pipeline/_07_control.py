@@ -17,19 +17,46 @@ from imupipe.pipeline.base import Stage, StageResult
 OUTPUT = "control.json"
 
 
-def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any) -> tuple[str, dict, tuple]:
+def model_angles(angles: Any, model: Any, shoulder_if_unmeasured_rad: float) -> tuple[Any, dict[str, float]]:
+    """The angles the model is driven with, and the joints held constant because no sensor measured them.
+
+    Only the shoulder may be held (no arm sensor: the arms kept still relative to the trunk, as in the usual
+    sit-to-stand protocol): every other joint shapes the motion and must be measured.
+
+    Raises:
+        ModelError: A model joint other than the shoulder is unavailable, naming why (angles stage).
+    """
+    joints = list(model.joint_names)
+    held: dict[str, float] = {}
+    if "shoulder" in joints and "shoulder" not in angles.available and "trunk" in angles.available:
+        angles = angles.with_held_shoulder(shoulder_if_unmeasured_rad)
+        held["shoulder"] = float(shoulder_if_unmeasured_rad)
+    absent = [j for j in joints if j not in angles.available]
+    if absent:
+        why = "; ".join(f"{j}: {angles.unavailable.get(j, 'not measured')}" for j in absent)
+        raise ModelError(
+            f"control: the model needs joint angle(s) {absent} ({why}); without an arm sensor only the shoulder "
+            "is held (control.shoulder_if_unmeasured_rad)"
+        )
+    return angles, held
+
+
+def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any,
+                     held: dict[str, float] | None = None) -> tuple[str, dict, tuple]:
     """(generator joint, polynomials of the other joints, theta range) of the pooled ``cfg.control.phase`` fit.
 
     The model's coordinates are joints; when the fitted generator is a segment (``thigh``...), the joints are
-    refitted against the most monotonic joint over the same phases (same degree, same library fit).
+    refitted against the most monotonic joint over the same phases (same degree, same library fit). ``held``
+    joints (:func:`model_angles`) are constants, not fits.
     """
+    held = held or {}
     kind = cfg.control.phase
     pooled = next((p for p in vhc.pooled if p.kind == kind), None)
     if pooled is None:
         raise ModelError(f"control.phase: no {kind} phase was found (phases.json); choose the other kind")
     joints = list(model.joint_names)
     if vhc.generator in joints:
-        coef = pooled.coefficients()
+        coef = {**pooled.coefficients(), **{j: [v] for j, v in held.items()}}
         missing = [j for j in joints if j != vhc.generator and j not in coef]
         if missing:
             raise ModelError(f"control: the VHC has no constraint for joint(s) {missing} of the model")
@@ -46,7 +73,9 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
     ok = [
         j
         for j in joints
-        if all(p.scores[j].monotonic for p in phases if j in p.scores) and all(j in p.scores for p in phases)
+        if j not in held
+        and all(p.scores[j].monotonic for p in phases if j in p.scores)
+        and all(j in p.scores for p in phases)
     ]
     if not ok:
         raise ModelError(
@@ -56,9 +85,9 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
     gen = max(ok, key=lambda j: min(p.scores[j].snr for p in phases))
     sl = [slice(p.start_index, p.end_index + 1) for p in phases]
     theta = np.concatenate([q[gen][s] for s in sl])
-    others = {j: np.concatenate([q[j][s] for s in sl]) for j in joints}
+    others = {j: np.concatenate([q[j][s] for s in sl]) for j in joints if j not in held}
     fit = fit_constraints(kind, theta, others, gen, cfg.vhc.degree)
-    coef = fit.coefficients()
+    coef = {**fit.coefficients(), **{j: [v] for j, v in held.items()}}
     return gen, {j: coef[j] for j in joints if j != gen}, tuple(fit.theta_range)
 
 
@@ -203,11 +232,12 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     c = cfg.control
     model = inputs["model"]
     vhc = inputs["vhc"]["result"]
-    gen, polys, theta_range = joint_constraint(cfg, model, inputs["angles"], inputs["motion"], vhc)
+    angles, held = model_angles(inputs["angles"], model, c.shoulder_if_unmeasured_rad)
+    gen, polys, theta_range = joint_constraint(cfg, model, angles, inputs["motion"], vhc, held)
     fitted_polys = dict(polys)
     feasible_block: dict[str, Any] | None = None
     if c.constraint == "feasible":
-        result, feasible_block = feasible_constraint(cfg, model, gen, polys, theta_range, inputs["angles"],
+        result, feasible_block = feasible_constraint(cfg, model, gen, polys, theta_range, angles,
                                                      inputs["motion"])
         polys = result.polynomials
         p = result.problem
@@ -232,6 +262,11 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
         riccati_tol=c.riccati_tol,
     )
     art.doc["phase"] = c.phase
+    if held:
+        art.doc["held_joints"] = {
+            j: {"value_rad": v, "reason": "no arm sensor: held at control.shoulder_if_unmeasured_rad"}
+            for j, v in held.items()
+        }
     art.doc["constraint"] = c.constraint
     if feasible_block is not None:
         art.doc["feasible_constraint"] = feasible_block
@@ -239,7 +274,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
                                          theta0_given=c.theta0_rad is not None and c.constraint == "fitted",
                                          fitted_polynomials=fitted_polys)
     art.doc["recorded"] = recorded_check(
-        art.controller.system.orbit.reduced, model, gen, inputs["angles"], inputs["motion"], c.phase
+        art.controller.system.orbit.reduced, model, gen, angles, inputs["motion"], c.phase
     )
     write_json(out_dir / OUTPUT, art.doc)
     headline = control_chain.headline(art.doc)

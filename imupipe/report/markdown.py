@@ -89,6 +89,8 @@ def _section_control(control: Mapping[str, Any] | None, sim: Mapping[str, Any] |
             "",
             f"- kind: {control.get('kind')}, period/horizon {_num(control.get('period_s'))} s",
         ]
+        for joint, info in (control.get("held_joints") or {}).items():
+            out.append(f"- {joint} not measured: held at {math.degrees(info['value_rad']):.1f} deg ({info['reason']})")
         for key in ("riccati_residual", "riccati_periodicity_error", "max_abs_P"):
             if key in control:
                 out.append(f"- {key}: {_num(control[key])}")
