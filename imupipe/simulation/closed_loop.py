@@ -21,6 +21,7 @@ over a polygon through ``distance_points`` samples of the orbit (floor ~1e-8 at 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -219,14 +220,31 @@ def initial_state(controller: TransverseController, offset: np.ndarray | None = 
     return x0
 
 
+#: Right-hand-side evaluations per simulated second beyond which the continuous-mode integration is stopped
+#: (working loops measured: cart-pendulum 570, human4 orbit 860, human4 rest-to-rest 13,500 per second).
+_RHS_EVALS_PER_S = 100_000
+
+
 def _continuous(controller: TransverseController, model: PlanarModel, x0: np.ndarray, t_end: float,
-                t_eval: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+                t_eval: np.ndarray, distance_excess: Callable[[np.ndarray], float] | None = None,
+                ) -> tuple[np.ndarray, np.ndarray]:
     """The closed loop with the control law in the right-hand side (RK45): times and states (N, 2n) at
     ``t_eval``; for a finite motion only up to its arrival (the state's projection reaching the end of the
-    motion), which is the last sample."""
+    motion), which is the last sample. ``distance_excess(x)`` > 0 (the state beyond the divergence bound) stops
+    the integration there, its state the last sample: a diverging state otherwise drives the adaptive steps
+    towards zero and the integration on for minutes (a tall, slow synthetic subject: > 13 min of CPU)."""
     n, b = model.n, model.B
+    # A step size collapsing on a kink of the control law would otherwise run on for minutes: stop once the
+    # evaluations outrun _RHS_EVALS_PER_S per simulated second (plus one second's worth to start).
+    calls = [0]
 
     def rhs(_t: float, x: np.ndarray) -> np.ndarray:
+        calls[0] += 1
+        if calls[0] > _RHS_EVALS_PER_S * (_t + 1.0):
+            raise SimulationError(
+                f"closed loop (continuous mode): the integrator needed {calls[0]} evaluations by t = {_t:.4g} s "
+                f"of {t_end:.4g} s: its steps collapse there (a kink of the control law, a stiff loop, or "
+                "the loop leaving its domain); simulation.mode = 'sampled' simulates the sampled controller instead")
         try:
             u = controller(x[:n], x[n:])
         except ImupipeError as err:
@@ -245,14 +263,25 @@ def _continuous(controller: TransverseController, model: PlanarModel, x0: np.nda
         arrival.terminal = True  # type: ignore[attr-defined]
         arrival.direction = 1.0  # type: ignore[attr-defined]
         events.append(arrival)
+    if distance_excess is not None:
+
+        def diverged(_t: float, x: np.ndarray) -> float:
+            return distance_excess(x) if np.all(np.isfinite(x)) else 1.0
+
+        diverged.terminal = True  # type: ignore[attr-defined]
+        diverged.direction = 1.0  # type: ignore[attr-defined]
+        events.append(diverged)
     sol = solve_ivp(rhs, (0.0, t_end), x0, method="RK45", rtol=1e-8, atol=1e-10, t_eval=t_eval,
                     events=events or None, dense_output=bool(events))
     if not sol.success:
         raise SimulationError(f"closed loop: integration failed at t = {sol.t[-1]:.4g} s ({sol.message})")
     ts, xs = np.asarray(sol.t), np.asarray(sol.y.T)
-    if events and sol.t_events[0].size and (ts.size == 0 or sol.t_events[0][0] > ts[-1]):
-        ts = np.append(ts, sol.t_events[0][0])
-        xs = np.vstack([xs, sol.y_events[0][0][None, :]])
+    fired = [(float(te[0]), ye[0]) for te, ye in zip(sol.t_events or [], sol.y_events or [], strict=True) if te.size]
+    if fired:  # the terminal event that stopped it: its state is the last sample
+        t_stop, x_stop = min(fired, key=lambda e: e[0])
+        if ts.size == 0 or t_stop > ts[-1]:
+            ts = np.append(ts, t_stop)
+            xs = np.vstack([xs, np.asarray(x_stop)[None, :]])
     return ts, xs
 
 
@@ -288,7 +317,8 @@ def simulate_closed_loop(
         return np.concatenate([state[n:], model.forward_dynamics(state[:n], state[n:], force)])
 
     if opts.mode == "continuous":
-        ts, xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt)
+        ts, xs = _continuous(controller, model, x, steps * dt, np.arange(steps + 1) * dt,
+                             lambda state: polygon.distance(state) - opts.max_distance)
         steps = len(xs) - 1
     rows_x: list[np.ndarray] = []
     rows_t: list[float] = []
@@ -316,13 +346,14 @@ def simulate_closed_loop(
     for step in range(steps + 1):
         if opts.mode == "continuous":
             x = xs[step]
+        t_now = float(ts[step]) if opts.mode == "continuous" else step * dt
         finite = bool(np.all(np.isfinite(x)))
         dist = polygon.distance(x) if finite else float("inf")
         if not finite or dist > opts.max_distance:
             raise ClosedLoopDiverged(
                 f"closed loop: distance to the orbit {dist:.3g} > {opts.max_distance:g} (or"
-                f" non-finite state) at t = {step * dt:.4g} s; the controller does not hold it",
-                t_s=step * dt, distance=dist, partial=partial(),
+                f" non-finite state) at t = {t_now:.4g} s; the controller does not hold it",
+                t_s=t_now, distance=dist, partial=partial(),
                 reason=(f"distance to the orbit {dist:.3g} exceeds the bound {opts.max_distance:g}" if finite
                         else "the state became non-finite"))
         meas = x.copy()
@@ -335,11 +366,11 @@ def simulate_closed_loop(
         try:
             out = controller.evaluate(meas[:n], meas[n:], tau_prev)
         except ImupipeError as err:
-            raise ClosedLoopDiverged(f"closed loop at t = {step * dt:.4g} s: {err}", t_s=step * dt, distance=dist,
+            raise ClosedLoopDiverged(f"closed loop at t = {t_now:.4g} s: {err}", t_s=t_now, distance=dist,
                                      reason=str(err), partial=partial()) from err
         tau_prev = out.tau_s
         rows_x.append(x)
-        rows_t.append(float(ts[step]) if opts.mode == "continuous" else step * dt)
+        rows_t.append(t_now)
         rows_u.append(out.u)
         rows_tau.append(out.tau_s)
         rows_xp.append(out.x_perp)
