@@ -38,9 +38,16 @@ class InputConfig(_Section):
     )
     mapping_xml: str | None = Field(
         default=None,
-        description="[-] OpenSense `myIMUMappings.xml` giving device ID -> segment, instead of `sensors`; relative "
-        "to the config file. None: not used.",
+        description="[-] OpenSense `myIMUMappings.xml` giving device ID -> model frame, for sensors not in "
+        "`sensors`; frames of the modelled bodies on `side` become segments (tibia -> shank, femur -> thigh, "
+        "torso -> trunk, humerus -> arm); relative to the config file. None: not used.",
         examples=["myIMUMappings.xml"],
+    )
+    side: Literal["right", "left"] = Field(
+        default="right",
+        description="[-] Body side whose `mapping_xml` sensors (tibia_r_imu or tibia_l_imu...) stand for the "
+        "segments.",
+        examples=["right"],
     )
     max_interp_gap: int = Field(
         default=0,

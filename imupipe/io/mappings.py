@@ -21,6 +21,10 @@ from pathlib import Path
 from imupipe.errors import InputFormatError
 
 _DEVICE_ID = re.compile(r"^_?([0-9A-Fa-f]{8})$")
+#: OpenSim model bodies (the Rajagopal and gait2392 names OpenSense mapping files use) -> our segments. Pelvis,
+#: feet (calcn) and the rest have no segment here.
+MODEL_BODY_SEGMENT: dict[str, str] = {"tibia": "shank", "femur": "thigh", "torso": "trunk", "humerus": "arm"}
+_MODEL_FRAME = re.compile(r"^(?P<body>[a-z]+?)(?:_(?P<side>[rl]))?(?:_imu)?$")
 
 
 @dataclass(frozen=True)
@@ -71,6 +75,18 @@ def read_opensense_settings(path: str | os.PathLike[str]) -> OpenSenseSettings:
     if not names:
         raise InputFormatError(f'{p}: no <ExperimentalSensor name="_<device ID>"> entries found')
     return OpenSenseSettings(trial_prefix=prefix or None, name_of_sensor=names)
+
+
+def segment_of_model_frame(name: str, side: str = "r") -> str | None:
+    """The segment (``shank``, ``thigh``, ``trunk``, ``arm``) of an OpenSim model frame name such as
+    ``tibia_r_imu``, for the body side ``side`` (``"r"`` or ``"l"``; a body without a side, ``torso_imu``, on
+    either); None for a body we do not model (``pelvis_imu``, ``calcn_r_imu``) or one of the other side."""
+    m = _MODEL_FRAME.match(name.strip().lower())
+    if m is None or m.group("body") not in MODEL_BODY_SEGMENT:
+        return None
+    if m.group("side") is not None and m.group("side") != side:
+        return None
+    return MODEL_BODY_SEGMENT[m.group("body")]
 
 
 def read_opensense_mapping(path: str | os.PathLike[str]) -> dict[str, str]:

@@ -21,7 +21,7 @@ import pandas as pd
 from imupipe.errors import XsensFormatError
 from imupipe.io.atomic import atomic_path
 from imupipe.io.frames import detect_global_frame, global_frame_of
-from imupipe.io.mappings import read_opensense_settings
+from imupipe.io.mappings import read_opensense_settings, segment_of_model_frame
 from imupipe.io.streams import SyncedTrial
 from imupipe.io.sync import SIGNALS, align_counters, gap_report, synced_sensor
 from imupipe.io.xsens_text import SensorRecord, read_columns, read_export
@@ -117,6 +117,7 @@ def read_trial(
     sensors: Mapping[str, str] | None = None,
     mapping_xml: str | os.PathLike[str] | None = None,
     max_interp_gap: int = 0,
+    side: str = "r",
 ) -> SyncedTrial:
     """Read and synchronise the MT Manager exports of one trial.
 
@@ -126,9 +127,12 @@ def read_trial(
         rate_hz: Sample rate [Hz], used only when neither the headers nor SampleTimeFine give it.
         sensors: Device ID -> segment (``shank``...). Only these sensors are kept; each must have a file.
         mapping_xml: OpenSense ``myIMUMappings.xml``: its ``trial_prefix`` selects the files in a folder and its
-            ``name_in_model`` entries fill ``segment_of_sensor`` for sensors not in ``sensors``.
+            ``name_in_model`` entries fill ``segment_of_sensor`` for sensors not in ``sensors``: an OpenSim
+            frame of a modelled body on ``side`` becomes its segment (``tibia_r_imu`` -> ``shank``,
+            :func:`imupipe.io.mappings.segment_of_model_frame`), any other keeps its model name (unused).
         max_interp_gap: Gaps of up to this many missing packets are filled (linear, slerp for quaternions) and
             marked in ``interpolated``; 0 leaves every gap NaN.
+        side: Body side (``"r"`` or ``"l"``) whose sensors of ``mapping_xml`` stand for the segments.
 
     Raises:
         XsensFormatError: Unreadable files, no exports, a configured sensor without a file, two files of one
@@ -136,13 +140,15 @@ def read_trial(
     """
     if max_interp_gap < 0:
         raise XsensFormatError(f"max_interp_gap: must be >= 0, got {max_interp_gap}")
+    if side not in ("r", "l"):
+        raise XsensFormatError(f"side: expected 'r' or 'l', got {side!r}")
     segment_of: dict[str, str] = {k.upper(): v for k, v in (sensors or {}).items()}
     prefix = None
     if mapping_xml is not None:
         settings = read_opensense_settings(mapping_xml)
         prefix = settings.trial_prefix
         for dev, name in settings.name_of_sensor.items():
-            segment_of.setdefault(dev, name)
+            segment_of.setdefault(dev, segment_of_model_frame(name, side) or name)
     files = find_exports(source, prefix=prefix)
     records: dict[str, SensorRecord] = {}
     for f in files:

@@ -37,6 +37,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
         sensors=dict(cfg.input.sensors) or None,
         mapping_xml=cfg.input.mapping_xml,
         max_interp_gap=cfg.input.max_interp_gap,
+        side=cfg.input.side[0],
     )
     summary = dict(summarise(trial))
     summary["headline"] = {

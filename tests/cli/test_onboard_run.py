@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
+import numpy as np
 import pytest
 from imupipe_cli.main import main
 
@@ -66,3 +67,24 @@ def test_onboard_mode_on_a_file_without_orientation_is_exit_2(
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1
     assert "fusion: sensor 00B42D4B has no on-board orientation" in err[0] and "Mat[1][1]" in err[0]
+
+
+def test_opensense_export_with_its_mapping_only(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """The OpenSense example (8 MTw, orientation + acceleration, a walking trial) with nothing but its
+    myIMUMappings.xml: the right tibia, femur and the torso become shank, thigh, trunk; the angles are finite;
+    the motion stage then says in one line that there is no sit-to-stand or stand-to-sit to work on."""
+    folder = FIXTURES.parent / "opensense_example"
+    cfg = _config(
+        tmp_path,
+        f'[input]\npath = "{folder}"\nmapping_xml = "{folder / "myIMUMappings.xml"}"\n\n[fusion]\nmode = "onboard"\n',
+    )
+    out = tmp_path / "out"
+    assert main(["run", str(cfg), "-o", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stage motion failed" in err[0] and "no transition" in err[0], err
+    angles = json.loads((out / "summary.json").read_text())["stages"]["angles"]
+    assert set(angles["available"]) == {"ankle", "knee", "hip", "shank", "thigh", "trunk"}
+    import pandas as pd
+
+    table = pd.read_csv(out / "angles.csv")
+    assert np.all(np.isfinite(table[sorted(angles["available"])].to_numpy()))  # unavailable columns are NaN

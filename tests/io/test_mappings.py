@@ -6,7 +6,7 @@ import pytest
 from xsens_fixture_paths import OPENSENSE, one_line
 
 from imupipe.errors import InputFormatError
-from imupipe.io.mappings import read_opensense_mapping, read_opensense_settings
+from imupipe.io.mappings import read_opensense_mapping, read_opensense_settings, segment_of_model_frame
 
 
 def test_real_mapping_file():
@@ -16,6 +16,18 @@ def test_real_mapping_file():
         "00B421ED": "tibia_l_imu", "00B421EE": "femur_l_imu", "00B421EF": "calcn_r_imu", "00B421E6": "calcn_l_imu",
     }
     assert read_opensense_settings(OPENSENSE / "myIMUMappings.xml").trial_prefix == "MT_012005D6_009-001"
+
+
+@pytest.mark.parametrize(
+    ("name", "side", "segment"),
+    [
+        ("tibia_r_imu", "r", "shank"), ("tibia_l_imu", "r", None), ("tibia_l_imu", "l", "shank"),
+        ("femur_r_imu", "r", "thigh"), ("torso_imu", "l", "trunk"), ("humerus_r_imu", "r", "arm"),
+        ("pelvis_imu", "r", None), ("calcn_r_imu", "r", None), ("Tibia_R", "r", "shank"), ("tibial_r_imu", "r", None),
+    ],
+)
+def test_segment_of_model_frame(name, side, segment):
+    assert segment_of_model_frame(name, side) == segment
 
 
 @pytest.mark.parametrize(

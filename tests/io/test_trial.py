@@ -40,10 +40,19 @@ def test_opensense_example_unequal_lengths_synchronised():
 
 
 def test_opensense_mapping_xml():
+    """The model frames of the modelled bodies on the chosen side become segments; the rest keep their names."""
     trial = read_trial(OPENSENSE, mapping_xml=OPENSENSE / "myIMUMappings.xml")
     assert trial.segment_of_sensor["00B42279"] == "pelvis_imu"
     assert trial.segment_of_sensor["00B421E6"] == "calcn_l_imu" and len(trial.segment_of_sensor) == 8
-    assert trial.sensor_of_segment("tibia_r_imu") == "00B4227D"
+    assert trial.sensor_of_segment("shank") == "00B4227D" and trial.sensor_of_segment("thigh") == "00B4227C"
+    assert trial.sensor_of_segment("trunk") == "00B42268"
+    assert trial.segment_of_sensor["00B421ED"] == "tibia_l_imu"
+    left = read_trial(OPENSENSE, mapping_xml=OPENSENSE / "myIMUMappings.xml", side="l")
+    assert left.sensor_of_segment("shank") == "00B421ED" and left.sensor_of_segment("thigh") == "00B421EE"
+    assert left.sensor_of_segment("trunk") == "00B42268"  # the torso has no side
+    # an explicit [input.sensors] entry wins over the mapping
+    mixed = read_trial(OPENSENSE, sensors={"00B421ED": "shank"}, mapping_xml=OPENSENSE / "myIMUMappings.xml")
+    assert mixed.segment_of_sensor["00B421ED"] == "shank" and mixed.segment_of_sensor["00B4227D"] == "shank"
 
 
 def test_raw_pair_by_prefix_is_nwu():
