@@ -201,7 +201,14 @@ def write_interaction(model: Any, angles: Any, motion: Any, cfg: Config, out_dir
     ``sim``: the simulation stage's result (None when it diverged before its first sample or did not run);
     ``sim_ran``: whether it ran (then its simulation.json in ``out_dir`` says completed or diverged)."""
     status = _simulation_status(out_dir) if sim_ran else ("none", "")
+    # The same held shoulder as the control stage when no arm sensor measured it (control.json held_joints).
+    held = angles.with_held_shoulder(cfg.control.shoulder_if_unmeasured_rad) if "shoulder" in JOINTS else angles
+    shoulder_held = held is not angles
+    angles = held
     bal, rec_track, sim_track, seat = balance_document(model, angles, motion, sim, status, cfg)
+    if shoulder_held:
+        bal["held_joints"] = {"shoulder": {"value_rad": cfg.control.shoulder_if_unmeasured_rad,
+                                           "reason": "no arm sensor: held at control.shoulder_if_unmeasured_rad"}}
     transparency, loop, rows, assist = assisted_documents(model, angles, motion, seat, cfg)
     adm = {**admittance_document(cfg), "loop": loop}
     write_json(out_dir / BALANCE, bal)

@@ -57,9 +57,9 @@ def test_a_missing_hip_is_refused_naming_the_trunk(tmp_path_factory: pytest.Temp
     assert "\n" not in message and "['hip', 'shoulder']" in message and "no sensor mapped to trunk" in message
 
 
-def test_control_stage_runs_without_an_arm_sensor(tmp_path: Path) -> None:
-    """The whole chain to the controller on a three-sensor trial: control.json records the held shoulder and
-    the fitted constraint holds it constant."""
+def test_control_and_balance_run_without_an_arm_sensor(tmp_path: Path) -> None:
+    """The whole chain on a three-sensor trial: control.json records the held shoulder and the fitted constraint
+    holds it constant; balance.json is computed with the same held shoulder and says so."""
     from imupipe.pipeline.runner import run_pipeline
 
     synth = generate_trial(SynthConfig(seed=8, n_repetitions=2, sensors=default_sensors(("shank", "thigh", "trunk"))))
@@ -73,8 +73,11 @@ def test_control_stage_runs_without_an_arm_sensor(tmp_path: Path) -> None:
         + demo.split("[vhc]", 1)[1]
     )
     out = tmp_path / "out"
-    run_pipeline(load_config(cfg_file, ("simulation.periods=1",)), out, argv=["pytest"], stop_after="control")
+    run_pipeline(load_config(cfg_file, ("simulation.periods=1",)), out, argv=["pytest"], stop_after="interaction")
     control = json.loads((out / "control.json").read_text())
     assert control["held_joints"]["shoulder"]["value_rad"] == 0.0
     assert control["feasible_constraint"]["fitted_vhc_polynomials"]["shoulder"] == [0.0]
     assert control["riccati_residual"] < 1e-6
+    balance = json.loads((out / "balance.json").read_text())
+    assert balance["held_joints"]["shoulder"]["value_rad"] == 0.0
+    assert isinstance(balance["zmp_margin_min_m"], float) and "unavailable" not in balance
