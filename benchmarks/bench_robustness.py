@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import subprocess
 import sys
 import tempfile
@@ -49,6 +50,11 @@ VARIANTS: dict[str, tuple[SynthConfig, str]] = {
     "knee generator": (BASE.with_(generator="knee"), ""),
     "short rests (0.8 s)": (BASE.with_(seated_rest_s=0.8, standing_rest_s=0.8), ""),
     "strong chair magnet, 6-axis": (BASE.with_(mag_disturbance_au=1.5), '[fusion]\nmode = "6axis"\n'),
+    "on-board orientation (fusion onboard)": (BASE.with_(onboard_orientation=True), '[fusion]\nmode = "onboard"\n'),
+    "seated start, no arm, 40 Hz": (
+        BASE.with_(initial_posture="seated", rate_hz=40.0, sensors=default_sensors(("shank", "thigh", "trunk"))),
+        "",
+    ),
 }
 
 
@@ -74,7 +80,8 @@ def run_variant(cfg: SynthConfig, extra_toml: str, work: Path) -> dict[str, Any]
     err = [line for line in proc.stderr.splitlines() if line.strip()]
     row["stderr_lines"] = len(err)
     row["traceback"] = "Traceback" in proc.stderr
-    row["message"] = err[-1] if err else ""
+    # the temporary result folder named at the end of a stopped run's message says nothing here
+    row["message"] = re.sub(r" \(results so far in [^)]*\)$", "", err[-1]) if err else ""
     row["true_transitions"] = len(synth.motion.transitions)
     summary_file = work / "out" / "summary.json"
     if not summary_file.is_file():
