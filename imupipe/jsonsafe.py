@@ -3,17 +3,24 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
-
-import numpy as np
 
 
 def json_ready(obj: Any) -> Any:
-    """NaN / inf -> None and numpy scalars -> float, recursively through dicts, lists and tuples."""
+    """JSON-ready copy: dicts (keys as strings), lists and tuples recursively, objects with ``to_dict``
+    expanded, numpy scalars and arrays to Python values and lists, NaN and infinities to None, any other object
+    as its ``str``."""
     if isinstance(obj, dict):
-        return {k: json_ready(v) for k, v in obj.items()}
+        return {str(k): json_ready(v) for k, v in obj.items()}
     if isinstance(obj, list | tuple):
         return [json_ready(v) for v in obj]
-    if isinstance(obj, float | np.floating):
-        return float(obj) if np.isfinite(obj) else None
-    return obj
+    if hasattr(obj, "to_dict"):
+        return json_ready(obj.to_dict())
+    if hasattr(obj, "tolist"):
+        return json_ready(obj.tolist())
+    if isinstance(obj, float) and not math.isfinite(obj):
+        return None
+    if isinstance(obj, int | float | str | bool) or obj is None:
+        return obj
+    return str(obj)

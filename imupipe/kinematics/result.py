@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from ..conventions import JOINTS, SEGMENTS
-from ..jsonsafe import json_ready
 from .calibration import SensorCalibration
 from .static import StaticWindow
 
@@ -100,14 +99,15 @@ class AnglesResult:
         return replace(self, q=q, qd=qd, qdd=qdd, q_std=q_std, available=available, unavailable=unavailable)
 
     def summary(self) -> dict[str, Any]:
-        """JSON-ready summary: availability, reasons, calibration residuals, static window (with the evidence of
-        its posture: ``static_window_evidence``, height changes in metres)."""
+        """Summary: availability, reasons, calibration residuals, static window (with the evidence of its
+        posture: ``static_window_evidence``, height changes in metres, NaN where untrusted: pass it through
+        :func:`imupipe.jsonsafe.json_ready` for strict JSON, as the angles stage does)."""
         return {
             "available": list(self.available),
             "unavailable": dict(self.unavailable),
             "static_window_s": [self.static_window.start_s, self.static_window.end_s],
             "static_window_source": self.static_window.source,
-            "static_window_evidence": json_ready(self.diagnostics.get("static_window", {})),
+            "static_window_evidence": self.diagnostics.get("static_window", {}),
             "calibration": {seg: cal.to_dict() for seg, cal in self.calibration.items()},
             "heading_offset_deg": {
                 k: float(np.degrees(v)) for k, v in self.diagnostics.get("heading_offset_rad", {}).items()

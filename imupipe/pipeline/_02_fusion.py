@@ -10,7 +10,8 @@ import numpy as np
 
 from imupipe.config import Config
 from imupipe.errors import CalibrationError
-from imupipe.pipeline.base import Stage, StageResult, plain
+from imupipe.jsonsafe import json_ready
+from imupipe.pipeline.base import Stage, StageResult
 from imupipe.pipeline.params import params_from
 
 OUTPUT = "orientations.sto"
@@ -32,7 +33,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     write_orientations_sto(
         out_dir / OUTPUT, fusion.time_s[rows], {k: q[rows] for k, q in quats.items()}, trial.rate_hz
     )
-    stats = {dev: plain(getattr(s, "stats", {})) for dev, s in fusion.sensors.items()}
+    stats = {dev: json_ready(getattr(s, "stats", {})) for dev, s in fusion.sensors.items()}
     acc = [
         s.get("acc_gated_fraction") for s in stats.values() if isinstance(s.get("acc_gated_fraction"), float)
     ]

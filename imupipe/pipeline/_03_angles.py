@@ -9,7 +9,8 @@ import numpy as np
 
 from imupipe.config import Config
 from imupipe.conventions import JOINTS
-from imupipe.pipeline.base import Stage, StageResult, plain
+from imupipe.jsonsafe import json_ready
+from imupipe.pipeline.base import Stage, StageResult
 from imupipe.pipeline.params import params_from
 
 ANGLES = "angles.csv"
@@ -28,7 +29,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     write_angle_derivatives_csv(out_dir / DERIVATIVES, angles)
     joints = {j: np.asarray(angles.q[j]) for j in JOINTS if j in angles.available}
     write_mot(out_dir / MOT, np.asarray(angles.time_s), joints)
-    summary = plain(angles.summary())
+    summary = json_ready(angles.summary())
     summary["headline"] = {"available": len(angles.available), "unavailable": len(angles.unavailable)}
     return StageResult(artifact=angles, summary=summary, outputs=(ANGLES, DERIVATIVES, MOT))
 

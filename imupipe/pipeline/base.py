@@ -109,23 +109,6 @@ def files_of(path: str | Path) -> list[Path]:
     return [p] if p.is_file() else []
 
 
-def plain(obj: Any) -> Any:
-    """JSON-ready copy: numpy scalars/arrays to lists, objects with ``to_dict`` expanded, NaN to None."""
-    if isinstance(obj, dict):
-        return {str(k): plain(v) for k, v in obj.items()}
-    if isinstance(obj, list | tuple):
-        return [plain(v) for v in obj]
-    if hasattr(obj, "to_dict"):
-        return plain(obj.to_dict())
-    if hasattr(obj, "tolist"):
-        return plain(obj.tolist())
-    if isinstance(obj, float) and obj != obj:
-        return None
-    if isinstance(obj, int | float | str | bool) or obj is None:
-        return obj
-    return str(obj)
-
-
 def finite_or_none(x: Any) -> float | None:
     """``float(x)``, or None (JSON null) where it is NaN or infinite."""
     x = float(x)
