@@ -12,7 +12,7 @@ from imupipe.errors import ModelError
 from imupipe.io.atomic import write_json
 from imupipe.pipeline import control_chain
 from imupipe.pipeline._04_motion import available_angles
-from imupipe.pipeline.base import Stage, StageResult
+from imupipe.pipeline.base import Stage, StageResult, held_joints_json, hold_unmeasured_shoulder
 
 OUTPUT = "control.json"
 
@@ -27,10 +27,7 @@ def model_angles(angles: Any, model: Any, shoulder_if_unmeasured_rad: float) -> 
         ModelError: A model joint other than the shoulder is unavailable, naming why (angles stage).
     """
     joints = list(model.joint_names)
-    held: dict[str, float] = {}
-    if "shoulder" in joints and "shoulder" not in angles.available and "trunk" in angles.available:
-        angles = angles.with_held_shoulder(shoulder_if_unmeasured_rad)
-        held["shoulder"] = float(shoulder_if_unmeasured_rad)
+    angles, held = hold_unmeasured_shoulder(angles, joints, shoulder_if_unmeasured_rad)
     absent = [j for j in joints if j not in angles.available]
     if absent:
         why = "; ".join(f"{j}: {angles.unavailable.get(j, 'not measured')}" for j in absent)
@@ -64,12 +61,7 @@ def joint_constraint(cfg: Config, model: Any, angles: Any, motion: Any, vhc: Any
     from imupipe.vhc.fit import fit_constraints
 
     phases = [p for p in motion.choice.phases if p.kind == kind]
-    t, q, _, _ = available_angles(angles)
-    absent = [j for j in joints if j not in q]
-    if absent:
-        raise ModelError(
-            f"control: joint angle(s) {absent} unavailable (angles stage): the model needs every joint"
-        )
+    t, q, _, _ = available_angles(angles)  # every model joint: model_angles refused otherwise
     ok = [
         j
         for j in joints
@@ -263,10 +255,7 @@ def run(inputs: dict[str, Any], cfg: Config, out_dir: Path) -> StageResult:
     )
     art.doc["phase"] = c.phase
     if held:
-        art.doc["held_joints"] = {
-            j: {"value_rad": v, "reason": "no arm sensor: held at control.shoulder_if_unmeasured_rad"}
-            for j, v in held.items()
-        }
+        art.doc["held_joints"] = held_joints_json(held)
     art.doc["constraint"] = c.constraint
     if feasible_block is not None:
         art.doc["feasible_constraint"] = feasible_block

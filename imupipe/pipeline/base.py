@@ -109,6 +109,21 @@ def files_of(path: str | Path) -> list[Path]:
     return [p] if p.is_file() else []
 
 
+def hold_unmeasured_shoulder(angles: Any, joints: Iterable[str], shoulder_rad: float) -> tuple[Any, dict[str, float]]:
+    """``angles`` with the shoulder held at ``shoulder_rad`` relative to the trunk when ``joints`` (a model's)
+    include it and no arm sensor measured it (:meth:`imupipe.kinematics.AnglesResult.with_held_shoulder`), and
+    the joints so held (``{}`` when none): the control and interaction stages drive and weigh the same body."""
+    if "shoulder" in joints and "shoulder" not in angles.available and "trunk" in angles.available:
+        return angles.with_held_shoulder(shoulder_rad), {"shoulder": float(shoulder_rad)}
+    return angles, {}
+
+
+def held_joints_json(held: dict[str, float]) -> dict[str, Any]:
+    """The ``held_joints`` block of control.json and balance.json."""
+    reason = "no arm sensor: held at control.shoulder_if_unmeasured_rad"
+    return {j: {"value_rad": v, "reason": reason} for j, v in held.items()}
+
+
 def finite_or_none(x: Any) -> float | None:
     """``float(x)``, or None (JSON null) where it is NaN or infinite."""
     x = float(x)

@@ -22,7 +22,7 @@ from imupipe.config import Config
 from imupipe.conventions import JOINTS
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.assisted import AssistTrack, assisted_documents
-from imupipe.pipeline.base import finite_or_none, finite_range
+from imupipe.pipeline.base import finite_or_none, finite_range, held_joints_json, hold_unmeasured_shoulder
 from imupipe.pipeline.params import params_from
 
 BALANCE = "balance.json"
@@ -202,13 +202,10 @@ def write_interaction(model: Any, angles: Any, motion: Any, cfg: Config, out_dir
     ``sim_ran``: whether it ran (then its simulation.json in ``out_dir`` says completed or diverged)."""
     status = _simulation_status(out_dir) if sim_ran else ("none", "")
     # The same held shoulder as the control stage when no arm sensor measured it (control.json held_joints).
-    held = angles.with_held_shoulder(cfg.control.shoulder_if_unmeasured_rad) if "shoulder" in JOINTS else angles
-    shoulder_held = held is not angles
-    angles = held
+    angles, held = hold_unmeasured_shoulder(angles, JOINTS, cfg.control.shoulder_if_unmeasured_rad)
     bal, rec_track, sim_track, seat = balance_document(model, angles, motion, sim, status, cfg)
-    if shoulder_held:
-        bal["held_joints"] = {"shoulder": {"value_rad": cfg.control.shoulder_if_unmeasured_rad,
-                                           "reason": "no arm sensor: held at control.shoulder_if_unmeasured_rad"}}
+    if held:
+        bal["held_joints"] = held_joints_json(held)
     transparency, loop, rows, assist = assisted_documents(model, angles, motion, seat, cfg)
     adm = {**admittance_document(cfg), "loop": loop}
     write_json(out_dir / BALANCE, bal)
