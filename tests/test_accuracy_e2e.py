@@ -20,8 +20,6 @@ angle error of the same phase (the fit neither adds to it nor hides it).
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 import tempfile
 from functools import cache
 from pathlib import Path
@@ -29,16 +27,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+from _benchmarks import load_benchmark
 
 from imupipe.motion.activity import PhaseParams, refine_edges, runs_of, velocity_noise
 from imupipe.synth import SynthConfig, default_sensors
 
-_BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_accuracy.py"
-_spec = importlib.util.spec_from_file_location("bench_accuracy", _BENCH)
-assert _spec is not None and _spec.loader is not None
-bench = importlib.util.module_from_spec(_spec)
-sys.modules["bench_accuracy"] = bench
-_spec.loader.exec_module(bench)
+bench = load_benchmark("bench_accuracy")
 
 SEEDS = (201, 202)  # used nowhere else (benchmark: 101-108; other tests: 0-11)
 CONFIGS = {

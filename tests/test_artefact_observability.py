@@ -9,24 +9,18 @@ course the estimate is worse than the artefact for the trunk and the arm.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 import tempfile
 from functools import cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from _benchmarks import load_benchmark
 
 from imupipe.synth import SynthConfig
 from imupipe.synth import kinematics as chain
 
-_BENCH = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_artefact.py"
-_spec = importlib.util.spec_from_file_location("bench_artefact", _BENCH)
-assert _spec is not None and _spec.loader is not None
-bench = importlib.util.module_from_spec(_spec)
-sys.modules["bench_artefact"] = bench
-_spec.loader.exec_module(bench)
+bench = load_benchmark("bench_artefact")
 
 
 @cache
