@@ -111,19 +111,10 @@ def run_control_spec(
     """
     parsed = load_control_spec(spec, base_dir)
     artifact = synthesise_spec(parsed)
-    s = parsed.simulation
-    result = control_chain.closed_loop(
+    result = control_chain.closed_loop(  # every [simulation] key is an argument of closed_loop
         artifact,
-        periods=s.periods,
-        perturbation_rad=s.perturbation_rad,
-        mass_mismatch=s.mass_mismatch,
-        seed=s.seed,
-        control_rate_hz=s.control_rate_hz,
-        mode=s.mode,
         body_mass_kg=None if parsed.model.urdf else parsed.model.human.mass_kg,
-        noise_q=s.noise_q,
-        noise_qd=s.noise_qd,
-        hold_compensation=s.hold_compensation,
+        **parsed.simulation.model_dump(),
     )
     control, simulation = control_json(artifact), simulation_json(result, parsed)
     out = ensure_dir(out_dir)
