@@ -2,7 +2,7 @@
 
 Heavy libraries are imported inside the commands, so ``imupipe --help`` answers at once. Exit codes: 0 success,
 2 bad input or impossible request (:class:`imupipe.errors.ImupipeError`: one line on stderr, no traceback),
-1 an internal error (a bug: traceback on stderr).
+1 an internal error (a bug: traceback on stderr), 130 interrupted (Ctrl-C or SIGTERM: one line).
 """
 
 from __future__ import annotations
@@ -19,7 +19,10 @@ def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="imupipe",
         description="From raw Xsens IMU recordings of sit-to-stand to a simulated, exportable exoskeleton controller.",
-        epilog=f"Pipeline stages, in order: {STAGES}. Exit codes: 0 ok, 2 bad input, 1 internal error.",
+        epilog=(
+            f"Pipeline stages, in order: {STAGES}. "
+            "Exit codes: 0 ok, 2 bad input, 1 internal error, 130 interrupted (Ctrl-C, SIGTERM)."
+        ),
     )
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 

@@ -24,7 +24,7 @@ import numpy as np
 import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
-from imupipe.io.plausible import mask_record, not_unit_quaternion_rows
+from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import SensorRecord
 from imupipe.io.timebase import Lines, counters_from_time
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
@@ -338,14 +338,11 @@ def read_bids_records(source: str | os.PathLike[str]) -> list[SensorRecord]:
             return lines[int(present[row])]
 
         quat = blocks.pop("Quat", None)
-        bad = np.zeros(0, dtype=np.intp)
-        if quat is not None:
-            bad, finite = not_unit_quaternion_rows(quat)
-            if bad.size and 2 * bad.size >= finite:
-                raise InputFormatError(
-                    f"{path}: line {line_of(int(bad[0]))}: tracked point {point}: ORNT quat_w..z is not a unit "
-                    f"quaternion ({bad.size} of {finite} rows)"
-                )
+        bad = unit_quaternion_check(
+            quat,
+            lambda row: f"{path}: line {line_of(row)}",
+            f"tracked point {point}: ORNT quat_w..z is not a unit quaternion",
+        )
         labels = {k: [rec.channels[streams[k][c]].name for c in _AXES] for k in blocks}
         masked_rows, warnings = mask_record(
             path, blocks, quat, bad, line_of, who=f"tracked point {point}: ", labels=labels

@@ -16,6 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
+from imupipe.errors import InputFormatError
+
 #: Largest plausible |specific force| component [m/s^2]: ~200 g (MTw range 160 m/s^2; high-g IMUs 200 g).
 MAX_ABS_ACC_MPS2 = 2000.0
 #: Largest plausible |angular rate| component [rad/s]: ~11,500 deg/s (MTw range 2000 deg/s = 34.9 rad/s).
@@ -85,6 +87,24 @@ def not_unit_quaternion_rows(quat: np.ndarray) -> tuple[np.ndarray, int]:
         norm2 = np.einsum("ij,ij->i", quat, quat)
         bad = np.flatnonzero(~(np.abs(norm2 - 1.0) <= QUAT_NORM_TOL) & ~np.isnan(norm2))
     return bad, int(np.sum(~np.isnan(norm2)))
+
+
+def unit_quaternion_check(quat: np.ndarray | None, where: Callable[[int], str], what: str) -> np.ndarray:
+    """The rows of (N, 4) orientation columns that are not a rotation (to be masked), or an
+    :class:`~imupipe.errors.InputFormatError` when they are at least half of the rows that hold a value: then the
+    columns are not quaternions at all (a wrong mapping, Euler angles) rather than a few corrupt samples.
+
+    Args:
+        quat: (N, 4) ``w, x, y, z`` values or None (no orientation columns: no row is bad).
+        where: Row index -> the message's location prefix, e.g. ``"<file>: line 12"``.
+        what: The columns and the finding, e.g. ``"sensor imu1: columns qw, qx, qy, qz are not a unit quaternion"``.
+    """
+    if quat is None:
+        return np.zeros(0, dtype=np.intp)
+    bad, finite = not_unit_quaternion_rows(quat)
+    if bad.size and 2 * bad.size >= finite:
+        raise InputFormatError(f"{where(int(bad[0]))}: {what} ({bad.size} of {finite} rows)")
+    return bad
 
 
 def mask_record(

@@ -21,7 +21,7 @@ import numpy as np
 import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
-from imupipe.io.plausible import mask_record, not_unit_quaternion_rows
+from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import SensorRecord
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
@@ -266,14 +266,11 @@ def _record(
         return parsed.lines[int(present[row]) if present is not None else row]
 
     quat = _triad(values, s.quat_wxyz, (1.0, 1.0, 1.0, 1.0), 1.0, present) if s.quat_wxyz else None
-    bad = np.zeros(0, dtype=np.intp)
-    if quat is not None:
-        bad, finite = not_unit_quaternion_rows(quat)
-        if bad.size and 2 * bad.size >= finite:
-            raise InputFormatError(
-                f"{p}: line {line_of(int(bad[0]))}: sensor {s.name}: columns {', '.join(s.quat_wxyz)} are not a unit "
-                f"quaternion ({bad.size} of {finite} rows)"
-            )
+    bad = unit_quaternion_check(
+        quat,
+        lambda row: f"{p}: line {line_of(row)}",
+        f"sensor {s.name}: columns {', '.join(s.quat_wxyz)} are not a unit quaternion",
+    )
     labels = {"Acc": s.acc, "Gyr": s.gyr, "Mag": s.mag}
     masked_rows, warnings = mask_record(
         p, blocks, quat, bad, line_of, who=f"sensor {s.name}: ", labels=labels

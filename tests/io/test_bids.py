@@ -169,3 +169,19 @@ def test_recording_files_include_the_sidecars_and_a_prefix_trial(tmp_path):
     ]
     exports = recording_files(PAIR_PREFIX)
     assert [p.name[-12:] for p in exports] == ["00B421AF.txt", "00B4227B.txt"]
+
+
+def test_orientation_channels_that_are_mostly_not_rotations_are_refused(tmp_path):
+    motion, _ = _recording(tmp_path)
+    sidecar = motion.with_name(motion.name.replace("_motion.tsv", "_channels.tsv"))
+    names = [r.split("\t")[0] for r in sidecar.read_text().splitlines()[1:]]
+    w = names.index("t1_quat_w")
+    rows = [r.split("\t") for r in motion.read_text().splitlines()]
+    for cells in rows:
+        cells[w] = "3.0"  # norm >= 2: not a rotation, on every row
+    motion.write_text("".join("\t".join(cells) + "\n" for cells in rows))
+    with pytest.raises(InputFormatError) as err:
+        read_bids_records(motion)
+    msg = str(err.value)
+    assert one_line(msg) and "ORNT quat_w..z is not a unit quaternion (50 of 50 rows)" in msg
+    assert msg.startswith(f"{motion}: line 1: tracked point LeftShank")

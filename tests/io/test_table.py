@@ -194,3 +194,27 @@ def test_example_config_runs_its_ingest_from_the_command_line(tmp_path):
 def test_table_format_without_columns_is_refused():
     with pytest.raises(InputFormatError, match="input.table.sensors"):
         read_recording(EXCERPT, format="table")
+
+
+def _quat_table(tmp_path: Path, bad_rows: int) -> Path:
+    rows = ["time,qw,qx,qy,qz"]
+    for k in range(20):
+        w = 3.0 if k < bad_rows else 1.0  # norm 3: not a rotation
+        rows.append(f"{k / 100:.2f},{w},0,0,0")
+    p = tmp_path / "quat.csv"
+    p.write_text("\n".join(rows) + "\n")
+    return p
+
+
+QUAT_LAYOUT = TableLayout(sensors=(TableSensor("s", quat_wxyz=("qw", "qx", "qy", "qz")),))
+
+
+def test_orientation_rows_that_are_not_rotations_are_masked_until_they_are_half(tmp_path):
+    (rec,) = read_table(_quat_table(tmp_path, 3), QUAT_LAYOUT)
+    assert rec.masked_rows.tolist() == [0, 1, 2] and np.isnan(rec.global_from_sensor_quat_wxyz[:3]).all()
+    p = _quat_table(tmp_path, 10)  # 10 of 20: the columns are not quaternions
+    with pytest.raises(InputFormatError) as err:
+        read_table(p, QUAT_LAYOUT)
+    msg = str(err.value)
+    assert one_line(msg)
+    assert msg == f"{p}: line 2: sensor s: columns qw, qx, qy, qz are not a unit quaternion (10 of 20 rows)"
