@@ -12,6 +12,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from imupipe.config._base import _DEG, Segment, _Section
+from imupipe.fusion.params import FusionParams
 from imupipe.io.table_layout import (
     ACC_UNITS,
     DEFAULT_LAYOUT,
@@ -21,6 +22,8 @@ from imupipe.io.table_layout import (
     TIME_UNITS,
 )
 from imupipe.kinematics.params import AnglesParams
+
+_FUSION = FusionParams()
 
 _SIGN = (
     "[-] Per-axis sign (+1 or -1) applied to the {what} columns, e.g. [1, -1, 1] for a left-handed y axis."
@@ -249,17 +252,41 @@ class FusionConfig(_Section):
     acc_adaptive_gain: float = Field(
         default=1.0,
         ge=0,
-        description="[-] Extra acceleration variance per unit (|a| - g)^2; 0: disabled.",
+        description="[-] Body-acceleration variance per unit of the moving mean of (|a| - g)^2 over "
+        "`acc_motion_window_s`, weighed as a disturbance of correlation time `acc_motion_correlation_s`; "
+        "0: disabled.",
         examples=[1.0],
+    )
+    acc_motion_window_s: float = Field(
+        default=_FUSION.acc_motion_window_s,
+        gt=0,
+        description="[s] Centred window of the moving means of (|a| - g)^2 and |a| - g (the accelerometer's "
+        "weight and gate), about a movement's duration.",
+        examples=[2.0],
+    )
+    acc_motion_correlation_s: float = Field(
+        default=_FUSION.acc_motion_correlation_s,
+        ge=0,
+        description="[s] Correlation time of the body's acceleration: a sample in a movement counts about "
+        "2 tau / dt times less than a white one; 0: white (every sample independent).",
+        examples=[0.1],
     )
     acc_gate_mps2: float = Field(
         default=1.0,
         gt=0,
-        description="[m/s^2] Accelerometer samples with | |a| - g | above this are not used.",
+        description="[m/s^2] Accelerometer samples where the moving mean of |a| - g over "
+        "`acc_motion_window_s` is off by more than this are not used (a wrong scale or unit).",
         examples=[1.0],
     )
     mag_heading_std_rad: float = Field(
         default=2.0 * _DEG, gt=0, description="[rad] Std of the magnetometer heading.", examples=[0.035]
+    )
+    mag_correlation_s: float = Field(
+        default=_FUSION.mag_correlation_s,
+        ge=0,
+        description="[s] Correlation time of the heading error (a magnetic disturbance persists near its "
+        "source): the heading update counts about 2 tau / dt times less than white noise; 0: white.",
+        examples=[0.5],
     )
     mag_norm_gate: float = Field(
         default=0.05,

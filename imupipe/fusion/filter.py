@@ -152,12 +152,13 @@ def forward_pass(  # type: ignore[no-untyped-def]
     bias_var_rate,
     gap_rate_var,
     dt_nominal_s,
-    acc_var,
-    acc_adaptive_gain,
-    acc_gate_mps2,
+    acc_var_rows,
+    acc_white_var_rows,
+    acc_gated_rows,
     gravity_mps2,
     use_mag,
     mag_var,
+    mag_white_var,
     heading_ref_rad,
     mag_norm_ref,
     mag_norm_gate,
@@ -189,9 +190,11 @@ def forward_pass(  # type: ignore[no-untyped-def]
         gap_rate_var: variance of the bridged rate's error [rad^2/s^2], taken constant over a gap: steps into
             rows without a sample, or longer than 1.5 ``dt_nominal_s``, add to the attitude variance so that it
             has grown by ``gap_rate_var * tau^2`` a time ``tau`` after the last sample.
-        acc_var: base variance of the tilt measurement [m^2/s^4]; acc_adaptive_gain: extra variance per
-            (|a| - g)^2. acc_gate_mps2, gravity_mps2: gate on | |a| - g |.
-        use_mag: do heading updates. mag_var: heading variance [rad^2]. heading_ref_rad: heading of the
+        acc_var_rows: (N,) variance of the tilt measurement per row [m^2/s^4]; acc_white_var_rows: (N,) the
+            variance the normalised innovation statistic is computed with; acc_gated_rows: (N,) bool, rows whose
+            accelerometer is not used (:func:`imupipe.fusion.noise.tilt_noise`). gravity_mps2: g [m/s^2].
+        use_mag: do heading updates. mag_var: heading variance [rad^2]; mag_white_var: the one of its
+            statistic (:func:`imupipe.fusion.noise.heading_variance`). heading_ref_rad: heading of the
             horizontal field in the world frame. mag_norm_ref, mag_norm_gate, mag_dip_ref_rad,
             mag_dip_gate_rad: reference field and gates.
         sums: (N_SUMS,) zeroed on entry; receives the innovation sums (``SUM_*`` layout).
@@ -244,8 +247,7 @@ def forward_pass(  # type: ignore[no-untyped-def]
             ax, ay, az = acc[k, 0], acc[k, 1], acc[k, 2]
             an = math.sqrt(ax * ax + ay * ay + az * az)
             if an == an:  # finite
-                dev = an - g
-                if abs(dev) > acc_gate_mps2:
+                if acc_gated_rows[k]:
                     acc_flag[k] = 2
                     sums[SUM_ACC_GATED] += 1.0
                 else:
@@ -253,8 +255,7 @@ def forward_pass(  # type: ignore[no-untyped-def]
                     s = g / an
                     z0 = s * (rot[0, 0] * ax + rot[0, 1] * ay + rot[0, 2] * az)
                     z1 = s * (rot[1, 0] * ax + rot[1, 1] * ay + rot[1, 2] * az)
-                    var = acc_var + acc_adaptive_gain * dev * dev
-                    nis = tilt_update(p, z0, z1, g, var, dx, scratch)
+                    nis = tilt_update(p, z0, z1, g, acc_var_rows[k], dx, scratch, acc_white_var_rows[k])
                     acc_nis[k] = nis
                     acc_innov[k, 0] = z0
                     acc_innov[k, 1] = z1
@@ -286,7 +287,7 @@ def forward_pass(  # type: ignore[no-untyped-def]
                             nu -= 2.0 * math.pi
                         elif nu < -math.pi:
                             nu += 2.0 * math.pi
-                        nis = heading_update(p, nu, mag_var, dx, scratch)
+                        nis = heading_update(p, nu, mag_var, dx, scratch, mag_white_var)
                         mag_nis[k] = nis
                         mag_innov[k] = nu
                         mag_flag[k] = 1

@@ -17,7 +17,8 @@ Conventions (used by every fusion module):
   relative rate error [-] and ``s_b`` the bias random walk [rad/s^2/sqrt(Hz)]. The gyro noise term uses
   ``R J_l J_l^T R^T ~ I`` (isotropic noise).
 * Accelerometer (tilt) measurement: ``z = g * (R a)_xy / |a|`` (the measured gravity direction in the world frame,
-  scaled to g, horizontal part), predicted 0, ``H = [[0, -g, 0, 0, 0, 0], [g, 0, 0, 0, 0, 0]]``.
+  scaled to g, horizontal part), predicted 0, ``H = [[0, -g, 0, 0, 0, 0], [g, 0, 0, 0, 0, 0]]``; its noise
+  variance per sample (the body's acceleration as a coloured disturbance) is :mod:`imupipe.fusion.noise`'s.
 * Magnetometer heading measurement: ``z = wrap(atan2(f_y, f_x) - heading_ref)`` with ``f = R m`` the field in
   the world frame, predicted 0, ``H = [0, 0, -1, 0, 0, 0]``: a pure heading measurement (tilt belongs to the
   accelerometer; the coupling of a tilt error into the heading of a dipping field is left out of H, and a
@@ -150,11 +151,13 @@ def propagate_covariance(p, a, q_att, q_bias, tmp):  # type: ignore[no-untyped-d
 
 
 @njit(cache=True)
-def tilt_update(p, z0, z1, g, var, dx, scratch):  # type: ignore[no-untyped-def]
+def tilt_update(p, z0, z1, g, var, dx, scratch, var_stat=-1.0):  # type: ignore[no-untyped-def]
     """Kalman update for the tilt measurement z = H dx + v, H = [[0,-g,0,0,0,0],[g,0,0,0,0,0]], cov(v) = var I.
 
     Updates ``p`` in place (P - K S K^T, symmetrised), writes the correction into ``dx`` (6,) and returns the
-    normalised innovation squared z^T S^-1 z. ``scratch`` is (4, 6) work space.
+    normalised innovation squared z^T S^-1 z, with S computed for the noise variance ``var_stat`` when it is
+    given (>= 0; the white variance of :mod:`imupipe.fusion.noise`), else ``var``. ``scratch`` is (4, 6) work
+    space.
     """
     s00 = g * g * p[1, 1] + var
     s01 = -g * g * p[1, 0]
@@ -163,7 +166,13 @@ def tilt_update(p, z0, z1, g, var, dx, scratch):  # type: ignore[no-untyped-def]
     i00 = s11 / det
     i01 = -s01 / det
     i11 = s00 / det
-    nis = z0 * (i00 * z0 + i01 * z1) + z1 * (i01 * z0 + i11 * z1)
+    if var_stat >= 0.0:
+        t00 = s00 - var + var_stat
+        t11 = s11 - var + var_stat
+        tdet = t00 * t11 - s01 * s01
+        nis = (z0 * z0 * t11 - 2.0 * z0 * z1 * s01 + z1 * z1 * t00) / tdet
+    else:
+        nis = z0 * (i00 * z0 + i01 * z1) + z1 * (i01 * z0 + i11 * z1)
     w0 = i00 * z0 + i01 * z1
     w1 = i01 * z0 + i11 * z1
     # P H^T columns: c0 = -g P[:,1], c1 = g P[:,0]; K = [c0 c1] S^-1
@@ -187,12 +196,12 @@ def tilt_update(p, z0, z1, g, var, dx, scratch):  # type: ignore[no-untyped-def]
 
 
 @njit(cache=True)
-def heading_update(p, z, var, dx, scratch):  # type: ignore[no-untyped-def]
+def heading_update(p, z, var, dx, scratch, var_stat=-1.0):  # type: ignore[no-untyped-def]
     """Heading-only Kalman update for z = -dtheta_z + v, cov(v) = var, with the tilt rows of the gain zeroed.
 
     Joseph form, exact for the restricted gain: P <- (I - K H) P (I - K H)^T + K var K^T
     = P + K P[2, :] + P[:, 2] K^T + S K K^T with S = P22 + var. Writes the correction into ``dx`` (6,) and returns
-    z^2 / S. ``scratch`` is (2, 6) work space.
+    z^2 / S (S with ``var_stat`` in place of ``var`` when it is given, >= 0). ``scratch`` is (2, 6) work space.
     """
     s = p[2, 2] + var
     k = scratch[0]
@@ -209,6 +218,8 @@ def heading_update(p, z, var, dx, scratch):  # type: ignore[no-untyped-def]
             v = p[i, j] + k[i] * col[j] + col[i] * k[j] + s * k[i] * k[j]
             p[i, j] = v
             p[j, i] = v
+    if var_stat >= 0.0:
+        return z * z / (s - var + var_stat)
     return z * z / s
 
 

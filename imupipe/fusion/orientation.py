@@ -18,6 +18,7 @@ from imupipe.errors import CalibrationError, ConfigError, ImupipeError
 from imupipe.fusion import filter as F
 from imupipe.fusion.filter import allocate_forward, forward_pass
 from imupipe.fusion.initial import StaticInit, initialise_from_static
+from imupipe.fusion.noise import heading_variance, tilt_noise
 from imupipe.fusion.onboard import orientation_from_onboard, world_frame_of_onboard
 from imupipe.fusion.params import STANDARD_GRAVITY_MPS2, FusionParams
 from imupipe.fusion.smoother import rts_pass
@@ -43,7 +44,8 @@ class SensorOrientation:
             orientation, with ``source``, ``samples``, ``invalid_rows``, ``onboard_global_frame`` and its
             ``onboard_global_frame_source`` only), ``samples``;
             ``acc_innovation_mean_mps2`` (world x, y), ``acc_innovation_rms_mps2`` (RMS of the horizontal
-            innovation's norm), ``acc_nis_mean`` (2 dof: ~2 when the noise model is consistent),
+            innovation's norm), ``acc_nis_mean`` (2 dof: ~2 when the noise model is consistent; computed with
+            each sample's own noise variance, without the correlation factor of :mod:`imupipe.fusion.noise`),
             ``acc_gated_fraction``; in 9-axis mode the same for the heading (``mag_innovation_mean_rad``,
             ``mag_innovation_rms_rad``, ``mag_nis_mean`` (1 dof), ``mag_gated_fraction``) and the reference
             field (``mag_norm_ref_au``, ``mag_dip_ref_rad``); ``final_gyro_bias_rad_s``,
@@ -189,16 +191,14 @@ def fuse_sensor(
     init = initialise_from_static(t, has_sample, acc, gyr, mag if use_mag else None, params, heading_ref_rad)
     fw = allocate_forward(n, start, stop)
     sums = np.zeros(F.N_SUMS)
-    # white accelerometer noise over the output bandwidth (rate / 2) plus the body acceleration of human motion
-    acc_var = (
-        params.acc_noise_density_mps2_rthz**2 * 0.5 / max(dt_nominal_s, 1e-6) + params.acc_motion_std_mps2**2
-    )
+    tilt = tilt_noise(has_sample, acc, dt_nominal_s, params)
+    mag_var, mag_white_var = heading_variance(params, dt_nominal_s)
     forward_pass(
         t, has_sample, gyr_rows, acc, mag, start, stop,
         init.world_from_sensor_quat_wxyz.astype(float), init.gyro_bias_rad_s.astype(float), init.cov,
         params.gyro_noise_density_rad_s_rthz**2, params.gyro_scale_std**2, params.gyro_bias_random_walk_rad_s2_rthz**2,
-        params.gap_rate_std_rad_s**2, dt_nominal_s, acc_var, params.acc_adaptive_gain, params.acc_gate_mps2, STANDARD_GRAVITY_MPS2,
-        use_mag, params.mag_heading_std_rad**2, heading_ref_rad,
+        params.gap_rate_std_rad_s**2, dt_nominal_s, tilt.var_mps2_sq, tilt.white_var_mps2_sq, tilt.gated,
+        STANDARD_GRAVITY_MPS2, use_mag, mag_var, mag_white_var, heading_ref_rad,
         init.mag_norm_ref_au if use_mag else 1.0, params.mag_norm_gate,
         init.mag_dip_ref_rad if use_mag else 0.0, params.mag_dip_gate_rad,
         fw.quat_post_wxyz, fw.bias_post_rad_s, fw.cov_post_packed, fw.quat_prior_wxyz, fw.a_block, fw.process_var,

@@ -47,12 +47,27 @@ class FusionParams:
             0 trusts the bridged rate fully.
         acc_noise_density_mps2_rthz: Accelerometer white-noise density [m/s^2/sqrt(Hz)]; MTw: 200 ug/sqrt(Hz).
         acc_motion_std_mps2: Std of the body (non-gravitational) acceleration seen during slow human motion
-            [m/s^2], per horizontal axis; it dominates the accelerometer measurement noise. Typical 0.3-1.
-        acc_adaptive_gain: Extra acceleration variance per unit of (|a| - g)^2 [-]: the measurement noise grows
-            with the observed deviation from gravity (robust to short accelerations). 0 disables.
-        acc_gate_mps2: Accelerometer samples with | |a| - g | above this are not used [m/s^2]. Typical 1.0.
+            [m/s^2], per horizontal axis, taken as white: the floor of the accelerometer measurement noise.
+            Typical 0.3-1.
+        acc_adaptive_gain: Body-acceleration variance per unit of the moving mean of (|a| - g)^2 over
+            ``acc_motion_window_s`` [-]; the filter weighs it as a disturbance of correlation time
+            ``acc_motion_correlation_s`` (:mod:`imupipe.fusion.noise`): the faster the movement around a sample,
+            the less its accelerometer counts, the same for every sample of the movement. 0 disables.
+        acc_motion_window_s: Centred window of the moving means of (|a| - g)^2 and of |a| - g [s]; about a
+            movement's duration. Typical 2.
+        acc_motion_correlation_s: Correlation time of the body's acceleration [s]: a sample in a movement counts
+            ``(1 + exp(-dt/tau)) / (1 - exp(-dt/tau))`` (~ 2 tau / dt) times less than a white one of the same
+            size. 0: white (every sample independent). Typical 0.1 (the trunk's horizontal acceleration in a chair
+            rise keeps its direction for 0.13-0.35 s).
+        acc_gate_mps2: Accelerometer samples where the moving mean of |a| - g (over ``acc_motion_window_s``)
+            is off by more than this are not used [m/s^2]: a wrong scale or unit, a sustained acceleration no
+            human movement has (a movement's vertical acceleration averages out over the window). Typical 1.0.
         mag_heading_std_rad: Std of the magnetometer heading [rad] (residual soft iron, field inhomogeneity);
             2 deg, the MTw's dynamic heading accuracy.
+        mag_correlation_s: Correlation time of the heading error [s] (a disturbance persists while the segment
+            stays near its source, a soft-iron residual while the orientation stays the same: about half a
+            movement): the heading update counts ~ 2 tau / dt times less than white noise of
+            ``mag_heading_std_rad`` would. 0: white. Typical 0.5.
         mag_norm_gate: Magnetometer samples whose norm differs from the static-start norm by more than this
             fraction are not used [-]. Typical 0.05-0.1.
         mag_dip_gate_rad: Magnetometer samples whose dip angle differs from the static-start dip by more than
@@ -80,8 +95,11 @@ class FusionParams:
     acc_noise_density_mps2_rthz: float = 200e-6 * STANDARD_GRAVITY_MPS2
     acc_motion_std_mps2: float = 0.5
     acc_adaptive_gain: float = 1.0
+    acc_motion_window_s: float = 2.0
+    acc_motion_correlation_s: float = 0.1
     acc_gate_mps2: float = 1.0
     mag_heading_std_rad: float = 2.0 * DEG
+    mag_correlation_s: float = 0.5
     mag_norm_gate: float = 0.05
     mag_dip_gate_rad: float = 5.0 * DEG
     static_window_s: float = 1.0
@@ -100,6 +118,7 @@ class FusionParams:
             "gyro_bias_random_walk_rad_s2_rthz",
             "acc_noise_density_mps2_rthz",
             "acc_gate_mps2",
+            "acc_motion_window_s",
             "mag_heading_std_rad",
             "mag_norm_gate",
             "mag_dip_gate_rad",
@@ -117,6 +136,8 @@ class FusionParams:
             "gap_rate_std_rad_s",
             "acc_motion_std_mps2",
             "acc_adaptive_gain",
+            "acc_motion_correlation_s",
+            "mag_correlation_s",
             "static_max_rate_rad_s",
         )
         for name in non_negative:

@@ -72,8 +72,8 @@ def acc_norm(label: str, rest_norm_mps2: float, gravity_mps2: float, off_fractio
 #: Why a refusal-grade finding makes the result meaningless, appended to its line.
 WHY_MEANINGLESS = {
     "gyro_gravity": "the orientation integrates this gyro",
-    "acc_norm": "the filter rejects every accelerometer sample more than fusion.acc_gate_mps2 off g, so the tilt "
-    "would never be corrected",
+    "acc_norm": "the filter rejects every accelerometer sample whose window (fusion.acc_motion_window_s) is more "
+    "than fusion.acc_gate_mps2 off g on average, so the tilt would never be corrected",
 }
 REFUSED = ": refused (quality.refuse = false goes on with a warning)"
 
@@ -99,6 +99,6 @@ def innovation(label: str, what: str, nis_mean: float, dof: int) -> str:
 def gated(label: str, fraction: float) -> str:
     """The filter rejected the accelerometer on most samples."""
     return (
-        f"{label}: the filter rejected the accelerometer on {100 * fraction:.0f} % of the samples (|acc| off g by "
-        "more than fusion.acc_gate_mps2): the tilt was corrected rarely"
+        f"{label}: the filter rejected the accelerometer on {100 * fraction:.0f} % of the samples (|acc| off g on "
+        "average over fusion.acc_motion_window_s by more than fusion.acc_gate_mps2): the tilt was corrected rarely"
     )

@@ -65,6 +65,9 @@ def _model(q_wxyz: np.ndarray, u: np.ndarray, dt: float, gyro_var: float, scale_
     return f, q
 
 
+ACC_WHITE_VAR, MAG_WHITE_VAR = 0.01, 2e-4
+
+
 def _two_rows(use_mag: bool, seed: int):  # type: ignore[no-untyped-def]
     """Forward pass over two rows, the first without a sample: posterior at row 1 = one predict + update."""
     rng = np.random.default_rng(seed)
@@ -80,10 +83,11 @@ def _two_rows(use_mag: bool, seed: int):  # type: ignore[no-untyped-def]
     time_s = np.array([0.0, 0.0137])
     fw = allocate_forward(2)
     gyro_var, scale_var, bias_var, acc_var, mag_var = 3e-8, 1e-5, 4e-10, 0.04, 1e-3
+    # the statistics' (white) variances differ from the filter's: the NIS is computed with them
     forward_pass(
         time_s, np.array([False, True]), gyr, acc, mag, 0, 2, q0, b0, p0,
-        gyro_var, scale_var, bias_var, 0.25, 1.0, acc_var, 0.0, 5.0, G,
-        use_mag, mag_var, 0.0, 1.0, 10.0, -1.1, 10.0,
+        gyro_var, scale_var, bias_var, 0.25, 1.0, np.full(2, acc_var), np.full(2, ACC_WHITE_VAR), np.zeros(2, bool),
+        G, use_mag, mag_var, MAG_WHITE_VAR, 0.0, 1.0, 10.0, -1.1, 10.0,
         fw.quat_post_wxyz, fw.bias_post_rad_s, fw.cov_post_packed, fw.quat_prior_wxyz, fw.a_block, fw.process_var,
         fw.acc_innov_mps2, fw.acc_nis, fw.acc_flag, fw.mag_innov_rad, fw.mag_nis, fw.mag_flag, np.zeros(N_SUMS),
     )  # fmt: skip
@@ -118,7 +122,8 @@ def test_one_predict_and_tilt_update_equal_filterpy(seed: int) -> None:
     kf.update(z)
     assert np.max(np.abs(unpack_covariances(fw.cov_post_packed)[1] - kf.P)) < 1e-10
     assert np.max(np.abs(_correction(fw) - kf.x)) < 1e-10
-    assert fw.acc_nis[1] == pytest.approx(float(kf.y @ np.linalg.solve(kf.S, kf.y)), abs=1e-10)
+    s_white = kf.S - np.eye(2) * acc_var + np.eye(2) * ACC_WHITE_VAR
+    assert fw.acc_nis[1] == pytest.approx(float(kf.y @ np.linalg.solve(s_white, kf.y)), rel=1e-10)
 
 
 def test_heading_update_equals_filterpy_when_tilt_is_uncorrelated() -> None:
@@ -134,10 +139,16 @@ def test_heading_update_equals_filterpy_when_tilt_is_uncorrelated() -> None:
     kf.R = np.array([[1e-3]])
     kf.update(np.array([0.02]))
     dx = np.empty(6)
+    p_prior = p.copy()
     nis = kn.heading_update(p, 0.02, 1e-3, dx, np.empty((2, 6)))
     assert np.max(np.abs(p - kf.P)) < 1e-12
     assert np.max(np.abs(dx - kf.x)) < 1e-12
     assert nis == pytest.approx(0.02**2 / kf.S[0, 0], rel=1e-12)
+    # the statistic with another (white) variance; the update itself is the same
+    dx_white = np.empty(6)
+    nis_white = kn.heading_update(p_prior, 0.02, 1e-3, dx_white, np.empty((2, 6)), MAG_WHITE_VAR)
+    assert np.max(np.abs(p_prior - kf.P)) < 1e-12 and np.max(np.abs(dx_white - kf.x)) < 1e-12
+    assert nis_white == pytest.approx(0.02**2 / (kf.S[0, 0] - 1e-3 + MAG_WHITE_VAR), rel=1e-12)
 
 
 def test_heading_update_never_tilts() -> None:
@@ -160,12 +171,15 @@ def test_rts_covariances_equal_filterpy_rts_smoother() -> None:
     acc = rng.normal([0, 0, G], 0.3, (n, 3))
     has = rng.uniform(size=n) > 0.2
     has[0] = True
+    gated = np.abs(np.linalg.norm(acc, axis=1) - G) > 0.5  # the caller's gate (fusion.noise): some rows
+    assert 0 < gated.sum() < n // 2
     gap_var = 0.25  # rows without a sample (and steps > 15 ms) add gap_var * ((tau + dt)^2 - tau^2)
     fw = allocate_forward(n)
     p0 = np.diag([1e-4, 1e-4, 1e-6, 1e-5, 1e-5, 1e-5])
     forward_pass(
         t, has, gyr, acc, np.full((n, 3), np.nan), 0, n, np.array([1.0, 0, 0, 0]), np.zeros(3), p0,
-        3e-8, 0.0, 4e-10, gap_var, 0.01, 0.04, 0.0, 5.0, G, False, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0,
+        3e-8, 0.0, 4e-10, gap_var, 0.01, np.full(n, 0.04), np.full(n, 0.04), gated, G, False, 1.0, 1.0, 0.0, 1.0,
+        1.0, 0.0, 1.0,
         fw.quat_post_wxyz, fw.bias_post_rad_s, fw.cov_post_packed, fw.quat_prior_wxyz, fw.a_block, fw.process_var,
         fw.acc_innov_mps2, fw.acc_nis, fw.acc_flag, fw.mag_innov_rad, fw.mag_nis, fw.mag_flag, np.zeros(N_SUMS),
     )  # fmt: skip

@@ -16,6 +16,7 @@ import pytest
 
 from imupipe.fusion import FusionParams, fuse_trial
 from imupipe.fusion.metrics import agreement
+from imupipe.fusion.noise import tilt_noise
 from imupipe.io.trial import read_trial
 
 PAIR = Path(__file__).resolve().parents[1] / "fixtures" / "xsens" / "opensim_fixtures" / "MT_012005D6_031-000"
@@ -52,16 +53,25 @@ def test_statistics_are_reported(pair) -> None:  # type: ignore[no-untyped-def]
             np.abs(stats["final_gyro_bias_rad_s"]) < np.radians(2.0)
         )  # MTw biases are below 1 deg/s
     thigh = result.sensors[THIGH]
-    # the thigh swings hard during sit-to-stand: some accelerometer samples are rejected, fewer on the shank
-    assert result.stats()[THIGH]["acc_gated_fraction"] > result.stats()[SHANK]["acc_gated_fraction"]
+    # the thigh swings hard during sit-to-stand: its accelerometer weighs less than the shank's (a larger
+    # body-acceleration variance over the movements), none is gated (the window's mean |a| stays near g)
+    trial, _ = pair
+    var = {
+        dev: tilt_noise(s.valid, s.acc_in_sensor_mps2, 1.0 / trial.rate_hz, FusionParams()).var_mps2_sq
+        for dev, s in trial.sensors.items()
+    }
+    assert np.median(var[THIGH]) > 1.5 * np.median(var[SHANK])
+    assert result.stats()[THIGH]["acc_gated_fraction"] == 0.0
     assert np.all(np.isfinite(thigh.attitude_std_rad)) and np.all(thigh.attitude_std_rad < np.radians(1.0))
 
 
 def test_a_half_second_dropout_is_bridged(pair) -> None:  # type: ignore[no-untyped-def]
     """0.5 s of both streams missing (rows kept, valid False, NaN) while the thigh turns at up to 108 deg/s.
 
-    After the gap the filter re-anchors on the magnetometer heading, whose short-term error (~3 deg during motion)
-    the white-noise heading model does not know about: the agreement degrades a little but stays in bounds.
+    After the gap the filter re-anchors on the magnetometer heading, weighed as a disturbance of correlation time
+    ``mag_correlation_s`` (fusion.noise): the thigh, whose tilt a white heading model let the disturbed field pull,
+    agrees within 1.13 deg (1.65 with white heading noise), the shank's heading re-anchors more slowly (0.70 deg,
+    0.52 white).
     """
     trial, _ = pair
     gap = slice(2800, 2850)
@@ -79,7 +89,7 @@ def test_a_half_second_dropout_is_bridged(pair) -> None:  # type: ignore[no-unty
         )  # fmt: skip
     result = fuse_trial(dataclasses.replace(trial, sensors=sensors), FusionParams(), workers=2)
     late = trial.time_s >= 3.0
-    for dev, limit_deg in ((SHANK, 0.6), (THIGH, 2.0)):
+    for dev, limit_deg in ((SHANK, 0.8), (THIGH, 1.3)):
         so = result.sensors[dev]
         assert np.all(so.acc_flag[gap] == 0) and np.all(np.isfinite(so.world_from_sensor_quat_wxyz))
         ag = agreement(so.world_from_sensor_quat_wxyz, trial.sensors[dev].global_from_sensor_quat_wxyz, late)

@@ -11,6 +11,7 @@ from scipy.spatial.transform import Rotation
 from imupipe.errors import CalibrationError, ConfigError, ImupipeError
 from imupipe.fusion import FusionParams, fuse_sensor, fuse_trial
 from imupipe.fusion.metrics import agreement
+from imupipe.fusion.noise import tilt_noise
 from imupipe.io.streams import SyncedSensor, SyncedTrial
 
 from .synthetic import error_deg, make_recording
@@ -27,14 +28,20 @@ def test_orientation_and_bias_recovered() -> None:
     rec = make_recording(30.0)
     so = _fuse(rec)
     err = error_deg(so.world_from_sensor_quat_wxyz, rec.world_from_sensor)
-    err_fw = error_deg(so.filtered_quat_wxyz, rec.world_from_sensor)
     late = rec.time_s >= 3.0
     assert np.sqrt(np.mean(err[late] ** 2)) < 0.2
     assert err.max() < 0.6
     # the causal filter starts with the static-window heading (mean of noisy field samples) and converges; the
-    # smoother carries the converged estimate back to the first sample
+    # smoother carries the converged estimate back to the first sample. This recording's field noise is white, so
+    # the model that matches it (no heading correlation time) converges fastest; the default weighs the heading
+    # as a disturbance of 0.5 s: its causal heading barely moves in 2 s, and the smoothed early error stays small
     early = rec.time_s < 2.0
-    assert err[early].max() < 0.3 * err_fw[early].max()
+    assert err[early].max() < 0.15
+    white = _fuse(rec, dataclasses.replace(PARAMS, mag_correlation_s=0.0))
+    err_white = error_deg(white.world_from_sensor_quat_wxyz, rec.world_from_sensor)
+    assert (
+        err_white[early].max() < 0.3 * error_deg(white.filtered_quat_wxyz, rec.world_from_sensor)[early].max()
+    )
     assert np.allclose(so.gyro_bias_rad_s[-1], rec.bias_rad_s, atol=np.radians(0.03))
     assert np.allclose(so.stats["final_gyro_bias_rad_s"], so.gyro_bias_rad_s[-1])
     # the reported 1-sigma is of the right size: the error is within 4 sigma nearly everywhere
@@ -64,15 +71,32 @@ def test_magnetic_disturbance_is_gated_and_heading_holds() -> None:
     assert err_open[disturbed].max() > 5.0 * err[disturbed].max()
 
 
-def test_accelerometer_gate_flags_large_accelerations() -> None:
+def test_a_short_push_is_weighed_down_not_gated() -> None:
+    """A 0.3-s push of 6.7 m/s^2: its samples are used, with a variance over 100 times the rest's (the window's
+    body acceleration, fusion.noise), so the tilt moves by less than 0.1 deg; weighed as at rest it moves 8x more."""
     rec = make_recording(12.0, seed=2)
     bumps = (rec.time_s >= 5.0) & (rec.time_s < 5.3)
     acc = rec.acc.copy()
     acc[bumps] += rec.world_from_sensor[bumps].inv().apply([6.0, 0.0, 3.0])  # a 6.7 m/s^2 push
-    so = fuse_sensor(rec.time_s, np.ones(rec.time_s.shape[0], bool), acc, rec.gyr, rec.mag, PARAMS)
-    assert np.all(so.acc_flag[bumps] == 2)
-    assert so.stats["acc_gated_fraction"] == pytest.approx(bumps.mean())
-    assert error_deg(so.world_from_sensor_quat_wxyz, rec.world_from_sensor).max() < 0.6
+    valid = np.ones(rec.time_s.shape[0], bool)
+    so = fuse_sensor(rec.time_s, valid, acc, rec.gyr, rec.mag, PARAMS)
+    assert not np.any(so.acc_flag == 2) and so.stats["acc_gated_fraction"] == 0.0
+    noise = tilt_noise(valid, acc, 0.01, PARAMS)
+    assert noise.var_mps2_sq[bumps].min() > 100.0 * noise.var_mps2_sq[rec.time_s < 4.0].max()
+    err = error_deg(so.world_from_sensor_quat_wxyz, rec.world_from_sensor).max()
+    assert err < 0.1
+    flat = fuse_sensor(
+        rec.time_s, valid, acc, rec.gyr, rec.mag, dataclasses.replace(PARAMS, acc_adaptive_gain=0.0)
+    )
+    assert error_deg(flat.world_from_sensor_quat_wxyz, rec.world_from_sensor).max() > 8.0 * err
+
+
+def test_an_accelerometer_off_g_is_gated() -> None:
+    """An accelerometer reading 15 % high (a wrong scale): the window's mean |a| - g is 1.5 m/s^2 > acc_gate_mps2
+    everywhere, so no sample is used, and the statistics say so."""
+    rec = make_recording(12.0, seed=2)
+    so = fuse_sensor(rec.time_s, np.ones(rec.time_s.shape[0], bool), 1.15 * rec.acc, rec.gyr, rec.mag, PARAMS)
+    assert np.all(so.acc_flag == 2) and so.stats["acc_gated_fraction"] == pytest.approx(1.0)
 
 
 def test_gap_is_bridged_over_the_elapsed_time() -> None:
