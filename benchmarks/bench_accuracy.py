@@ -270,7 +270,9 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
         sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
-        theta_true = truth_q[choice.name][sel]
+        # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
+        theta_true = (truth_q[choice.name] if choice.name in truth_q
+                      else sum(w * truth_q[j] for j, w in choice.weights.items()))[sel]  # fmt: skip
         per_phase.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in fit.functions.items()
                           if k != choice.name})  # fmt: skip
         pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()

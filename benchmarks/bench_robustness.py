@@ -2,7 +2,9 @@
 
 Each variant of the realistic synthetic trial (one change from the default, seed 31, never used in tests) is
 written to disk and run with ``imupipe run`` in a fresh process, with the demo's settings from ``[vhc]`` on
-(feasible constraint, finite-horizon Riccati, perturbed closed-loop simulation). Per variant: the exit code,
+(feasible constraint, finite-horizon Riccati, perturbed closed-loop simulation); the issue 12 variants with only
+``[input]`` (path, rate, sensors) and every other key its default, as that issue's "Done when" asks
+(``--demo-settings``: with the demo's settings too). Per variant: the exit code,
 whether anything but a one-line message reached stderr (a traceback is a bug), the stages that did not run, the
 transitions found against the truth, the generator, and the closed loop's outcome. The baseline is the default
 trial in the same run: every variant should end like it, or with a one-line reason that names what the data
@@ -101,13 +103,19 @@ for _name in ISSUE12_PRESETS:
     VARIANTS[f"issue12: {_name}"] = (_cfg, "" if _cfg.magnetometer else SIX_AXIS)
 
 
-def run_variant(cfg: SynthConfig, extra_toml: str, work: Path) -> dict[str, Any]:
-    """Write the trial and its run config into ``work``, run the CLI in a fresh process, read what it wrote."""
+def run_variant(
+    cfg: SynthConfig, extra_toml: str, work: Path, *, demo_settings: bool = True
+) -> dict[str, Any]:
+    """Write the trial and its run config into ``work``, run the CLI in a fresh process, read what it wrote.
+
+    ``demo_settings``: the config holds the demo's ``[vhc]``, ``[control]`` and ``[simulation]`` sections;
+    otherwise only ``[input]`` (path, rate, sensors) and ``extra_toml``: every other key its default.
+    """
     synth = generate_trial(cfg)
     trial = write_trial(synth, work / "trial")
     inp = tomllib.loads((trial / "trial.toml").read_text())["input"]
     sensors = "\n".join(f'{k} = "{v}"' for k, v in inp["sensors"].items())
-    settings = "[vhc]" + DEMO.read_text().split("[vhc]", 1)[1]
+    settings = "[vhc]" + DEMO.read_text().split("[vhc]", 1)[1] if demo_settings else ""
     config = work / "run.toml"
     config.write_text(
         f'[input]\npath = "trial"\nrate_hz = {inp["rate_hz"]}\n\n[input.sensors]\n{sensors}\n\n{extra_toml}\n{settings}'
@@ -143,6 +151,7 @@ def run_variant(cfg: SynthConfig, extra_toml: str, work: Path) -> dict[str, Any]
     if sim.is_file():
         s = json.loads(sim.read_text())
         row["simulation"] = s.get("status")
+        row["converging"] = s.get("converging")
         row["distance"] = (s.get("orbit_distance_initial"), s.get("orbit_distance_final"))
         row["peak_torque_nm"] = s.get("max_abs_torque_nm")
     return row
@@ -166,7 +175,8 @@ def table(rows: dict[str, dict[str, Any]]) -> list[str]:
         if r.get("simulation"):
             d0, d1 = r["distance"]
             end = f"{d1:.3g}" if isinstance(d1, float) else "n/a"
-            loop = f"{r['simulation']}: {d0:.3g} -> {end}, {r['peak_torque_nm']:.0f} N m"
+            conv = {True: "converging", False: "not converging"}.get(r.get("converging"), "no verdict")
+            loop = f"{r['simulation']}, {conv}: {d0:.3g} -> {end}, {r['peak_torque_nm']:.0f} N m"
         e = r["events"]
         events = f"{e['rises_found']}, {e['sits_found']}; {e['seat_off_inside']}; {e['lead_ok']}; {e['end_ok']} ({e['n']})"
         lines.append(
@@ -196,6 +206,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "--group", choices=("original", "issue12"), help="only the original or the issue 12 variants"
     )
     ap.add_argument("--markdown", type=Path, default=None, help="write the table to this Markdown file")
+    ap.add_argument(
+        "--demo-settings",
+        action="store_true",
+        help="run the issue 12 variants with the demo's [vhc]/[control]/[simulation] too (default: input and "
+        "sensors only, every other key its default, as the issue asks)",
+    )
     args = ap.parse_args(argv)
     names = args.only or list(VARIANTS)
     if args.group is not None:
@@ -205,7 +221,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for name in names:
         cfg, extra = VARIANTS[name]
         with tempfile.TemporaryDirectory() as d:
-            rows[name] = run_variant(cfg, extra, Path(d))
+            demo = name in ORIGINAL or args.demo_settings
+            rows[name] = run_variant(cfg, extra, Path(d), demo_settings=demo)
         r = rows[name]
         print(f"{name:40s} exit {r['exit']}  {r['seconds']:5.1f} s  {r['message'][:160]}", flush=True)
     failures = [
@@ -218,7 +235,14 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "Each row changes one thing from the default synthetic trial (seed 31) and runs `imupipe run` with the "
         "demo's settings; exit 2 must come with one line naming what the data cannot support. The `issue12:` "
         "rows are `imupipe.synth` presets (clinical chair-rise tests, strategies, mountings, 6-axis units with "
-        '`fusion.mode = "6axis"`); the events column scores `phases.json` against the truth\'s body events.',
+        '`fusion.mode = "6axis"`) run with '
+        + (
+            "the demo's settings too"
+            if args.demo_settings
+            else "only `[input]` in the config (every other key its default)"
+        )
+        + "; the events column scores `phases.json` against the truth's body events; the closed loop says "
+        "whether the simulated transverse state converges back onto the motion (`simulation.json` `converging`).",
         "",
         f"Variants meeting every event target: {sum(_events_ok(r) for r in rows.values())} of {len(rows)}.",
         "",
