@@ -9,9 +9,11 @@ Clinical protocols (5xSTS, 30-s chair stand, continuous cycles: :mod:`~imupipe.s
 strategies (arms, rise, landing overshoot: :mod:`~imupipe.synth.strategies`), sensor faces, sides and 6-axis
 units (:mod:`~imupipe.synth.mounting`) are opt-in; ``preset(name, seed=N)`` names the scenarios
 (:mod:`~imupipe.synth.presets`) and ``truth.json`` holds each repetition's body events and the clinical figures
-(:mod:`~imupipe.synth.events`).
+(:mod:`~imupipe.synth.events`); ``write_calibration_recording`` writes the session's calibration recording of a
+trial (same sensors and mounts, a standing start: :mod:`~imupipe.synth.calibration`).
 """
 
+from imupipe.synth.calibration import calibration_recording_config, write_calibration_recording
 from imupipe.synth.config import (
     CLEAN,
     DEFAULT_DEVICE_IDS,
@@ -38,6 +40,7 @@ __all__ = [
     "SynthTrial",
     "angles_table",
     "apply_protocol",
+    "calibration_recording_config",
     "default_sensors",
     "generate_trial",
     "parse_mounts",
@@ -47,5 +50,6 @@ __all__ = [
     "scenario",
     "synthesize",
     "truth_dict",
+    "write_calibration_recording",
     "write_trial",
 ]

@@ -1,11 +1,10 @@
 """Synthetic clinical cases for the calibration tests (issue 12): a preset of imupipe.synth written as MT Manager
 files, read and fused as a user's recording would be, with its ground truth; or its true orientations (no fusion
 error), to test the calibration alone; and a calibration recording of the same session (same sensors and mounts,
-a standing start with two stand-sit-stand cycles), which imupipe.synth does not write itself."""
+a standing start with two stand-sit-stand cycles: imupipe.synth.calibration_recording_config)."""
 
 from __future__ import annotations
 
-import dataclasses
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -17,7 +16,7 @@ from imupipe.fusion import fuse_trial
 from imupipe.io.trial import read_trial
 from imupipe.kinematics import AnglesParams, compute_angles_from_orientations
 from imupipe.rotations import rotation_from_wxyz, wxyz_from_rotation
-from imupipe.synth import SynthConfig, generate_trial, preset, scenario, write_trial
+from imupipe.synth import SynthConfig, calibration_recording_config, generate_trial, preset, write_trial
 
 SEGMENT_NAMES = ("shank", "thigh", "trunk", "arm")
 JOINT_NAMES = ("ankle", "knee", "hip", "shoulder")
@@ -82,24 +81,6 @@ def true_orientation_angles(cfg: SynthConfig, params: AnglesParams | None = None
         shared_heading_segments=list(quats) if cfg.magnetometer else [],
     )
     return synth, res
-
-
-def calibration_recording_config(cfg: SynthConfig, seed: int) -> SynthConfig:
-    """The session's calibration recording for the test trial of ``cfg``: the same sensors with the same mounts
-    (explicit), device mode and rate, a standing start, arms along the trunk, two stand-sit-stand cycles."""
-    synth = generate_trial(cfg)
-    specs = tuple(
-        dataclasses.replace(
-            spec,
-            sensor_from_segment_quat_wxyz=tuple(
-                float(v) for v in synth.sensors[spec.device_id].sensor_from_segment_quat_wxyz
-            ),
-        )
-        for spec in cfg.sensors
-    )
-    mode = "9axis" if cfg.magnetometer else "6axis"
-    base = scenario(protocol="standard", side=cfg.side, mode=mode, rate_hz=cfg.rate_hz, seed=seed)
-    return base.with_(sensors=specs, n_repetitions=2)
 
 
 def mount_error_deg(case_synth: Any, cal: Any) -> float:
