@@ -40,15 +40,10 @@ def calibration_recording_config(cfg: SynthConfig, seed: int | None = None) -> S
         SynthConfigError: When the combination is invalid (a ``ConfigError``: exit 2 on the command line).
     """
     synth = generate_trial(cfg)
-    specs = tuple(
-        dataclasses.replace(
-            spec,
-            sensor_from_segment_quat_wxyz=tuple(
-                float(v) for v in synth.sensors[spec.device_id].sensor_from_segment_quat_wxyz
-            ),
-        )
-        for spec in cfg.sensors
-    )
+    specs = []
+    for spec in cfg.sensors:
+        w, x, y, z = (float(v) for v in synth.sensors[spec.device_id].sensor_from_segment_quat_wxyz)
+        specs.append(dataclasses.replace(spec, sensor_from_segment_quat_wxyz=(w, x, y, z)))
     mode = "9axis" if cfg.magnetometer else "6axis"
     base = scenario(
         protocol="standard",
@@ -57,7 +52,7 @@ def calibration_recording_config(cfg: SynthConfig, seed: int | None = None) -> S
         rate_hz=cfg.rate_hz,
         seed=cfg.seed + 1 if seed is None else seed,
     )
-    return base.with_(sensors=specs, n_repetitions=CALIBRATION_REPETITIONS)
+    return base.with_(sensors=tuple(specs), n_repetitions=CALIBRATION_REPETITIONS)
 
 
 def write_calibration_recording(
