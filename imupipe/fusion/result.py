@@ -27,7 +27,8 @@ class SensorOrientation:
             orientation, with ``source``, ``samples``, ``invalid_rows``, ``onboard_global_frame`` and its
             ``onboard_global_frame_source`` only), ``samples``;
             ``acc_innovation_mean_mps2`` (world x, y), ``acc_innovation_rms_mps2`` (RMS of the horizontal
-            innovation's norm), ``acc_nis_mean`` (2 dof: ~2 when the noise model is consistent),
+            innovation's norm), ``acc_nis_mean`` (2 dof: ~2 when the noise model is consistent; computed with
+            each sample's own noise variance, without the correlation factor of :mod:`imupipe.fusion.noise`),
             ``acc_gated_fraction``; in 9-axis mode the same for the heading (``mag_innovation_mean_rad``,
             ``mag_innovation_rms_rad``, ``mag_nis_mean`` (1 dof), ``mag_gated_fraction``) and the reference
             field (``mag_norm_ref_au``, ``mag_dip_ref_rad``); ``final_gyro_bias_rad_s``,
