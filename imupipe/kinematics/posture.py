@@ -38,6 +38,7 @@ from .calibration import functional_axis
 from .heights import height_change_m
 from .params import AnglesParams
 from .rates import heading_free_rate, up_in_sensor
+from .seatedness import PostureClass
 
 #: Least turn of the thigh (1st to 99th percentile of its sagittal angle) that shows seated and standing [rad]:
 #: a chair rise turns it by 70-100 deg (seated thigh ~ -1.45 rad, standing 0); 0.9 rad ~ 52 deg.
@@ -126,17 +127,17 @@ class Posture:
             return ()
         return tuple(d.key_index for d in self.dwells if self.standing(d))
 
-    def posture_of(self, start_index: int, stop_index: int) -> str:
-        """``"standing"``, ``"seated"`` or ``"unknown"`` for the samples ``[start_index, stop_index)``: the end
-        at which more than half of them dwell."""
+    def posture_of(self, start_index: int, stop_index: int) -> PostureClass:
+        """``STANDING``, ``SEATED`` or ``UNKNOWN`` for the samples ``[start_index, stop_index)``: the end at
+        which more than half of them dwell."""
         if not self.established:
-            return "unknown"
+            return PostureClass.UNKNOWN
         n = max(1, stop_index - start_index)
         for d in self.dwells:
             inside = min(stop_index, d.stop_index) - max(start_index, d.start_index)
             if inside > 0.5 * n:
-                return "standing" if self.standing(d) else "seated"
-        return "unknown"
+                return PostureClass.STANDING if self.standing(d) else PostureClass.SEATED
+        return PostureClass.UNKNOWN
 
     def transitions(self) -> tuple[tuple[str, int, int], ...]:
         """``(kind, start_index, stop_index)`` of every movement, kind ``sit_to_stand`` or ``stand_to_sit``;

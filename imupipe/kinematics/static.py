@@ -26,9 +26,11 @@ without a pause) the thigh's instants of full extension are the reference (sourc
 :class:`CalibrationError` says what was found. Where the still runs' heights cannot tell (a cue too weak, no
 later still run, a long movement) the thigh's posture decides; where both tell, they must agree. The first still
 window is taken unchecked, as before these cues existed, only when neither can tell (no accelerometer, no thigh
-sensor: a shank-only trial), and when ``static_pose_rad`` declares a thigh more than :data:`UPRIGHT_THIGH_MAX_RAD`
-from vertical (the user says the static pose is seated; refused if the thigh's posture says it is standing). The
-evidence records which case held.
+sensor: a shank-only trial), and when ``static_pose_rad`` declares a pose that is not standing by the one posture
+classifier (:func:`declared_posture`: a thigh more than :data:`UPRIGHT_THIGH_MAX_RAD` forward of vertical, or
+implausibly far behind it; the user says the static pose is seated; refused if the thigh's posture says it is
+standing). Every posture label is a :class:`~imupipe.kinematics.seatedness.PostureClass`. The evidence records
+which case held.
 
 Each sensor's vertical in its own frame is the average over the reference of ``R_world_from_sensor^T e_z`` (the
 fused orientation's own vertical, so a constant tilt error of the filter cancels between calibration and angles).
@@ -47,6 +49,7 @@ from .heights import height_change_m
 from .params import AnglesParams
 from .posture import Posture
 from .reference import UPRIGHT_INSTANTS, StaticWindow, instants_window, upright_half_width
+from .seatedness import SEATED_POSE_RAD, PostureClass, classify_pose
 
 #: Source of a static window taken after a seated first still window.
 STANDING_AFTER_SEATED = "detected_standing_after_seated_start"
@@ -55,8 +58,18 @@ STANDING_AFTER_SEATED = "detected_standing_after_seated_start"
 #: sit-to-stand with its hesitations lasts a few seconds.
 MAX_MOVEMENT_S = 10.0
 #: The posture check applies when ``static_pose_rad`` declares an upright thigh (within this of vertical) [rad]:
-#: a user who declares a seated static pose wants the seated window.
+#: a user who declares a seated static pose wants the seated window. The declared pose is classified by the one
+#: posture classifier (:func:`declared_posture`) with its seated threshold at this thigh angle.
 UPRIGHT_THIGH_MAX_RAD = np.pi / 4
+
+
+def declared_posture(params: AnglesParams) -> PostureClass:
+    """The posture of the declared static pose ``static_pose_rad`` (shank, thigh, trunk, arm) by
+    :func:`~imupipe.kinematics.seatedness.classify_pose`, seated from a thigh :data:`UPRIGHT_THIGH_MAX_RAD`
+    forward of vertical; a thigh bent backwards by more than half a seated pose is ``IMPLAUSIBLE``."""
+    shank, thigh, trunk, arm = params.static_pose_rad
+    pose = {"shank": shank, "thigh": thigh, "trunk": trunk, "arm": arm}
+    return classify_pose(pose, threshold=UPRIGHT_THIGH_MAX_RAD / abs(SEATED_POSE_RAD["thigh"]))[0]
 #: Shortest still run that delimits a movement [s] (zero velocity there), shorter than a static window.
 REST_MIN_S = 0.3
 #: How far the integration of a movement reaches into each still window [s] (at most half of it): the still test
@@ -192,8 +205,8 @@ def choose_static_window(
     runs = all_runs[first_j:]
     is_window = [b - a >= need for a, b in runs]
     first = _window(t, runs[0], "detected")
-    if abs(params.static_pose_rad[1]) > UPRIGHT_THIGH_MAX_RAD:
-        if established and posture is not None and posture.posture_of(*runs[0]) == "standing":
+    if declared_posture(params) in (PostureClass.SEATED, PostureClass.IMPLAUSIBLE):
+        if established and posture is not None and posture.posture_of(*runs[0]) is PostureClass.STANDING:
             raise CalibrationError(
                 f"static pose: static_pose_rad declares a seated thigh ({params.static_pose_rad[1]:+.2f} rad) but "
                 f"the first still window {_span(t, runs[0])} is standing ({posture.reason}); set "
@@ -216,7 +229,7 @@ def choose_static_window(
         }
     evidence, postures = _height_cue(t, runs, vertical, params)
     evidence.update(extra)
-    if postures is None or postures[0] == "unknown":
+    if postures is None or postures[0] is PostureClass.UNKNOWN:
         if established and posture is not None:
             return _by_posture(t, all_runs, need, posture, {**evidence, "cue": "thigh_posture"})
         if postures is None:
@@ -230,14 +243,14 @@ def choose_static_window(
         _check_against_posture(t, runs, postures, posture)
     sensors = evidence["sensors"]
     rise = evidence["movements"][0]["combined_m"]
-    if postures[0] != "seated":
+    if postures[0] is not PostureClass.SEATED:
         evidence["note"] = f"first still window {_span(t, runs[0])} is {postures[0]} by the height cue"
         return first, evidence
-    later = next((j for j, p in enumerate(postures) if p == "standing" and is_window[j]), None)
+    later = next((j for j, p in enumerate(postures) if p is PostureClass.STANDING and is_window[j]), None)
     if later is None:
         if established and posture is not None:
             return _by_posture(t, all_runs, need, posture, {**evidence, "cue": "thigh_posture"})
-        short = [_span(t, r) for r, p in zip(runs, postures, strict=True) if p == "standing"]
+        short = [_span(t, r) for r, p in zip(runs, postures, strict=True) if p is PostureClass.STANDING]
         found = f"standing only {', '.join(short)}, shorter than" if short else "none standing for"
         why = f"; {posture.reason}" if posture is not None else ""
         raise CalibrationError(
@@ -267,7 +280,7 @@ def _explicit_window(t: np.ndarray, params: AnglesParams) -> StaticWindow:
 
 def _height_cue(
     t: np.ndarray, runs: list[tuple[int, int]], vertical: dict[str, np.ndarray], params: AnglesParams
-) -> tuple[dict[str, Any], list[str] | None]:
+) -> tuple[dict[str, Any], list[PostureClass] | None]:
     """The height changes between the still runs and the still runs' postures (None when the cue is too weak)."""
     movements = _movement_heights(t, runs, vertical)
     mobility = {
@@ -302,12 +315,12 @@ def _height_cue(
 
 
 def _check_against_posture(
-    t: np.ndarray, runs: list[tuple[int, int]], postures: list[str], posture: Posture
+    t: np.ndarray, runs: list[tuple[int, int]], postures: list[PostureClass], posture: Posture
 ) -> None:
     """Refuse when a still run's posture by its neighbouring height changes contradicts the thigh's."""
     for run, by_height in zip(runs, postures, strict=True):
         by_thigh = posture.posture_of(*run)
-        if "unknown" not in (by_height, by_thigh) and by_height != by_thigh:
+        if PostureClass.UNKNOWN not in (by_height, by_thigh) and by_height != by_thigh:
             raise CalibrationError(
                 f"static pose: the still run {_span(t, run)} is {by_height} by the height changes next to it but "
                 f"{by_thigh} by the thigh ({posture.reason}): posture not established; set [calibration] "
@@ -325,10 +338,14 @@ def _by_posture(
         {"start_s": float(t[a]), "end_s": float(t[b - 1]), "posture": k, "window": True}
         for (a, b), k in zip(windows, kinds, strict=True)
     ]
-    j = next((j for j, k in enumerate(kinds) if k == "standing"), None)
+    j = next((j for j, k in enumerate(kinds) if k is PostureClass.STANDING), None)
     if j is not None:
         source = (
-            "detected" if j == 0 else STANDING_AFTER_SEATED if "seated" in kinds[:j] else "detected_standing"
+            "detected"
+            if j == 0
+            else STANDING_AFTER_SEATED
+            if PostureClass.SEATED in kinds[:j]
+            else "detected_standing"
         )
         evidence["note"] = f"still window {_span(t, windows[j])} is standing by the thigh ({posture.reason})"
         return _window(t, windows[j], source), evidence
@@ -341,7 +358,7 @@ def _by_posture(
     return window, evidence
 
 
-def _postures(combined_m: list[float], min_rise_m: float) -> list[str]:
+def _postures(combined_m: list[float], min_rise_m: float) -> list[PostureClass]:
     """Posture of each of the len + 1 still windows from the height change of the movements between them."""
     out = []
     for j in range(len(combined_m) + 1):
@@ -350,7 +367,11 @@ def _postures(combined_m: list[float], min_rise_m: float) -> list[str]:
         standing = after <= -min_rise_m or before >= min_rise_m
         seated = after >= min_rise_m or before <= -min_rise_m
         out.append(
-            "standing" if standing and not seated else "seated" if seated and not standing else "unknown"
+            PostureClass.STANDING
+            if standing and not seated
+            else PostureClass.SEATED
+            if seated and not standing
+            else PostureClass.UNKNOWN
         )
     return out
 

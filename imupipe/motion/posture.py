@@ -1,19 +1,14 @@
-"""Posture from the legs' angles: the one seated/standing classifier (pure functions on angles).
+"""Posture of a recording from the legs' angles: the seatedness of every sample (pure functions on angles).
 
-Physics: seated, the thigh is about horizontal (contract: thigh -1.45 rad, knee -1.75 rad) and the shank tilted
-forward (+0.3 rad); standing, every segment is about vertical (0). The thigh's inclination is the strongest cue
-(it turns through ~80 deg between the postures, and no other everyday movement turns it past ~35 deg while
-standing: walking swings it +-0.4 rad); the knee carries the same information with the shank's; the shank alone
-is a weak cue (17-40 deg seated, 0-10 deg standing), used only without a thigh. Trunk and arm do not tell sitting
-from standing and are never used.
-
-*Seatedness* of a sample, for the posture coordinates j present (:func:`posture_coordinates`)::
+The seatedness is the one posture classifier's (:mod:`imupipe.kinematics.seatedness`, which also classifies a
+single pose on the physical levels, :func:`~imupipe.kinematics.seatedness.classify_pose`), for the posture
+coordinates j present (:func:`~imupipe.kinematics.seatedness.posture_coordinates`)::
 
     x_j = sign_j q_j                        (sign_j = sign of the contract's seated pose: seated x_j > 0)
     n_j = (x_j - L0_j) / (L1_j - L0_j)      (0 at the standing level L0_j, 1 at the seated level L1_j)
     s   = sum_j w_j n_j / sum_j w_j
 
-The levels come from the recording itself (:func:`posture_levels`: the two classes of the values that split
+Here the levels come from the recording itself (:func:`posture_levels`: the two classes of the values that split
 their variance best, each class's median over its slow samples), so a constant calibration offset changes
 nothing; the physics decides whether the split is a posture change at all (the levels must be at least
 :data:`MIN_POSTURE_SPAN_RAD` apart, the thigh's verdict overruling the knee's) and which class is seated (the larger
@@ -21,8 +16,9 @@ nothing; the physics decides whether the split is a posture change at all (the l
 
 Two entry points serve every stage that needs a posture (issue 16):
 
-* :func:`posture_signal` on a recording's angles (time series: the phases, the seat's rests);
-* :func:`classify_pose` on one pose against the physical levels (a static window: is it seated or standing?).
+* :func:`posture_signal` on a recording's angles (time series: the phases, and with them the seat's rests);
+* :func:`~imupipe.kinematics.seatedness.classify_pose` on one pose against the physical levels (is a declared
+  static pose seated or standing?).
 """
 
 from __future__ import annotations
@@ -32,9 +28,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-#: Typical seated pose [rad] (contract) and the weight of each coordinate in the seatedness.
-SEATED_POSE_RAD: dict[str, float] = {"thigh": -1.45, "knee": -1.75, "hip": 1.6, "shank": 0.3, "ankle": 0.3}
-SCORE_WEIGHT: dict[str, float] = {"thigh": 1.0, "knee": 1.0, "hip": 1.0, "shank": 0.5, "ankle": 0.5}
+from imupipe.kinematics.seatedness import SCORE_WEIGHT, SEATED_POSE_RAD, posture_coordinates
+
 #: Smallest distance between a coordinate's standing and seated levels [rad] for them to be two postures: the
 #: thigh turns ~1.45 rad from standing to a chair (>= 1.0 on a high stool) but walking swings it by < 0.5; the
 #: knee likewise; the shank tilts 0.2-0.6 rad seated against a standing sway of +-0.05 (any other coordinate:
@@ -43,8 +38,6 @@ MIN_POSTURE_SPAN_RAD: dict[str, float] = {"thigh": 0.7, "knee": 0.8, "hip": 0.7,
 _DEFAULT_MIN_SPAN_RAD = 0.12
 #: Samples turning slower than ``slow_rad_s`` each posture needs: a posture is held, if only at a turn-round.
 MIN_HELD_SAMPLES = 3
-#: Coordinates that never vote on posture.
-NOT_POSTURE = ("trunk", "arm", "shoulder")
 
 
 @dataclass(frozen=True)
@@ -106,20 +99,6 @@ class PostureSignal:
             },
             **({"reason": self.reason} if self.reason else {}),
         }
-
-
-def posture_coordinates(names: tuple[str, ...] | list[str]) -> tuple[str, ...]:
-    """The coordinates that vote on posture, strongest cue first: thigh and knee when either is present; else the
-    shank (or the ankle, the same angle); else the hip; else any coordinate that is not trunk, arm or shoulder
-    (an inclination given under another name)."""
-    present = list(names)
-    legs = [k for k in ("thigh", "knee") if k in present]
-    if legs:
-        return tuple(legs)
-    for k in ("shank", "ankle", "hip"):
-        if k in present:
-            return (k,)
-    return tuple(k for k in present if k not in NOT_POSTURE and k not in SEATED_POSE_RAD)
 
 
 def two_class_split(x: np.ndarray) -> float:
@@ -254,39 +233,6 @@ def _agreement(levels: list[PostureLevels], q: Mapping[str, np.ndarray]) -> floa
     if ok.sum() < 3 or np.std(xa[ok]) == 0 or np.std(xb[ok]) == 0:
         return 1.0
     return float(np.corrcoef(xa[ok], xb[ok])[0, 1])
-
-
-#: Seatedness below which a pose bends the legs the other way than sitting by more than half a seated pose (a
-#: thigh 40 deg behind vertical, a knee hyperextended by 50 deg): no body takes it, the angles are wrong (e.g. a
-#: seated rest calibrated as the upright pose makes the standing pose read so).
-IMPLAUSIBLE_BELOW = -0.5
-
-
-def classify_pose(pose_rad: Mapping[str, float], threshold: float = 0.5) -> tuple[str, float]:
-    """Posture of one pose on the physical levels: ``("seated" | "standing" | "implausible" | "unknown",
-    seatedness)``.
-
-    The seatedness is that of the module docstring with L0 = 0 (upright) and L1 = the contract's seated pose, over
-    the posture coordinates present (:func:`posture_coordinates`); ``unknown`` when none is finite; ``implausible``
-    below :data:`IMPLAUSIBLE_BELOW`.
-
-    Args:
-        pose_rad: Coordinate name -> angle [rad] (contract convention, calibrated).
-        threshold: Seatedness from which the pose is seated (0.5: half-way).
-    """
-    names = posture_coordinates(tuple(k for k, v in pose_rad.items() if np.isfinite(v)))
-    num = den = 0.0
-    for k in names:
-        ref = SEATED_POSE_RAD.get(k, 1.0)
-        w = SCORE_WEIGHT.get(k, 1.0)
-        num += w * float(pose_rad[k]) / ref
-        den += w
-    if den == 0.0:
-        return "unknown", float("nan")
-    s = num / den
-    if s < IMPLAUSIBLE_BELOW:
-        return "implausible", float(s)
-    return ("seated" if s >= threshold else "standing"), float(s)
 
 
 def velocity_from_angles(time_s: np.ndarray, q_rad: np.ndarray, window_s: float = 0.2) -> np.ndarray:

@@ -12,7 +12,8 @@ from real_tibia import tibia_inclination
 
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.phases import detect_phases
-from imupipe.motion.posture import classify_pose, posture_levels, posture_signal, two_class_split
+from imupipe.kinematics.seatedness import PostureClass, classify_pose
+from imupipe.motion.posture import posture_levels, posture_signal, two_class_split
 
 TOL_S = 0.2
 
@@ -136,6 +137,7 @@ def test_posture_coordinates_that_disagree_are_reported():
 
 def test_classify_pose_on_the_physical_levels():
     assert classify_pose({"thigh": -1.45, "knee": -1.75, "trunk": 0.2}) == ("seated", pytest.approx(1.0))
+    assert classify_pose({"thigh": -1.45})[0] is PostureClass.SEATED  # the enum, equal to the old string
     assert classify_pose({"thigh": 0.05, "knee": -0.05})[0] == "standing"
     assert classify_pose({"shank": 0.3})[0] == "seated" and classify_pose({"shank": 0.02})[0] == "standing"
     assert (
