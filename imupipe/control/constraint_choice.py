@@ -1,5 +1,5 @@
 """Which constraint the controller drives, and where its motion starts: the fitted VHC, or the nearest one a
-passive joint allows (:mod:`imupipe.vhc.feasible`), with the recorded rates that problem is asked to match.
+passive joint allows (:mod:`imupipe.control.feasible`), with the recorded rates that problem is asked to match.
 
 With the fitted constraint the orbit of the reduced dynamics starts where the user says (``theta0_rad``, the
 start of the fitted range by default). With the feasible one it is the motion the feasibility problem found:
@@ -20,7 +20,7 @@ from imupipe.dynamics.singular import path_passability
 from imupipe.errors import ModelError
 from imupipe.kinematics.result import AnglesResult
 from imupipe.motion.monotone import PhaseLike
-from imupipe.vhc.feasible import FeasibleVhc, FeasibleVhcProblem
+from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem
 
 
 @dataclass(frozen=True)
@@ -130,7 +130,7 @@ def feasible_constraint(
         kind: The phase kind the controller drives.
 
     Returns:
-        The solution (:class:`imupipe.vhc.feasible.FeasibleVhc`) and its block: the problem's recorded inputs,
+        The solution (:class:`imupipe.control.feasible.FeasibleVhc`) and its block: the problem's recorded inputs,
         the deviation per joint, durations, the check, and where each rate came from.
 
     Raises:

@@ -8,12 +8,9 @@ from typing import Any
 
 import numpy as np
 
-from ..conventions import JOINTS, SEGMENTS
+from ..conventions import ANGLE_NAMES
 from .calibration import SensorCalibration
 from .reference import StaticWindow
-
-#: The eight coordinates of the contract, joints first, then segments.
-ANGLE_NAMES: tuple[str, ...] = JOINTS + SEGMENTS
 
 
 @dataclass(frozen=True)
@@ -80,6 +77,19 @@ class AnglesResult:
         return tuple(  # type: ignore[return-value]
             np.column_stack([np.asarray(d[n], dtype=float) for n in names])
             for d in (self.q, self.qd, self.qdd)
+        )
+
+    def available_series(
+        self,
+    ) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
+        """``(time_s, q, qd, q_std)`` [s, rad, rad/s, rad] over the available names only (the motion and VHC
+        stages' input: plain arrays, no NaN columns of missing sensors)."""
+        names = list(self.available)
+        return (
+            np.asarray(self.time_s, dtype=float),
+            {n: np.asarray(self.q[n], dtype=float) for n in names},
+            {n: np.asarray(self.qd[n], dtype=float) for n in names},
+            {n: np.asarray(self.q_std[n], dtype=float) for n in names},
         )
 
     def with_held_shoulder(self, shoulder_rad: float) -> AnglesResult:

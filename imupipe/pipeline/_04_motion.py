@@ -7,8 +7,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-import numpy as np
-
 from imupipe.config import Config
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.artifacts import MotionArtifact
@@ -32,19 +30,6 @@ class MotionInputs:
     angles: AnglesResult
 
 
-def available_angles(
-    angles: AnglesResult,
-) -> tuple[np.ndarray, dict[str, np.ndarray], dict[str, np.ndarray], dict[str, np.ndarray]]:
-    """time, q, qd, q_std restricted to the available coordinates."""
-    names = list(angles.available)
-    return (
-        np.asarray(angles.time_s, dtype=float),
-        {n: np.asarray(angles.q[n], dtype=float) for n in names},
-        {n: np.asarray(angles.qd[n], dtype=float) for n in names},
-        {n: np.asarray(angles.q_std[n], dtype=float) for n in names},
-    )
-
-
 def phase_params(cfg: Config) -> PhaseParams:
     """The library's phase settings from ``[motion]`` and the body height of ``[model.human]``."""
     from imupipe.motion.params import PhaseParams
@@ -60,7 +45,7 @@ def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
     from imupipe.motion.phases import detect_phases
 
     m = cfg.motion
-    t, q, qd, q_std = available_angles(inputs.angles)
+    t, q, qd, q_std = inputs.angles.available_series()
     phases = detect_phases(t, q, qd, params=phase_params(cfg))
     write_json(out_dir / PHASES, phases.to_json())
     if not phases.transitions:

@@ -10,7 +10,6 @@ import numpy as np
 
 from imupipe.config import Config
 from imupipe.io.atomic import write_json
-from imupipe.pipeline._04_motion import available_angles
 from imupipe.pipeline.artifacts import MotionArtifact, VhcArtifact
 from imupipe.pipeline.base import Stage, StageResult
 from imupipe.report.summaries import VhcSummary
@@ -34,7 +33,7 @@ def run(inputs: VhcInputs, cfg: Config, out_dir: Path) -> StageResult:
     from imupipe.vhc.fit import VhcParams, fit_vhc
     from imupipe.viz.log import VhcPhaseSeries
 
-    t, q, qd, _ = available_angles(inputs.angles)
+    t, q, qd, _ = inputs.angles.available_series()
     choice = inputs.motion.choice
     params = VhcParams(
         degree=cfg.vhc.degree,

@@ -59,7 +59,7 @@ LAZY = (
     "imupipe.control.synthesis",
     "imupipe.dynamics.transverse",
     "imupipe.dynamics.orbit",
-    "imupipe.vhc.feasible",
+    "imupipe.control.feasible",
     "imupipe.control.constraint_choice",
     "imupipe.control.validity",
     "imupipe.simulation",
