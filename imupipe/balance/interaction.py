@@ -28,6 +28,7 @@ from imupipe.conventions import JOINTS
 from imupipe.dynamics.driven_angles import held_joints_json, hold_unmeasured_shoulder
 from imupipe.jsonsafe import finite_or_none, finite_range
 from imupipe.kinematics.result import AnglesResult
+from imupipe.kinematics.seatedness import PostureClass
 from imupipe.motion.phases import PhasesResult
 
 HIP = "hip"
@@ -137,7 +138,7 @@ def _recorded(
     """Balance along the recorded motion, the seat as support from the seated rests to their seat-off/on."""
     t = np.asarray(angles.time_s, dtype=float)
     q, qd, qdd = angles.stacked(JOINTS)
-    rests = [(p.start_index, p.end_index) for p in phases.of_kind("seated")]
+    rests = [(p.start_index, p.end_index) for p in phases.of_kind(PostureClass.SEATED)]
     hip = joint_height_m(model.pin_model, np.where(np.isfinite(q), q, 0.0), HIP)
     hip[~np.all(np.isfinite(q), axis=1)] = np.nan
     seat = seat_contact(t, hip, rests, geometry.seat_clearance_m)

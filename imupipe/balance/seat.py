@@ -5,6 +5,10 @@ rests at the height of the seat; the seat bears load until the hip has risen ``c
 height (seat-off, in a sit-to-stand) and again from the instant it comes down within ``clearance_m`` of it
 (seat-on, in a stand-to-sit). A seated rest's own height is its median, so a rest that sits lower or higher than
 another is judged on its own; a motion without phases (a simulation) uses one reference height.
+
+Seat contact is load, not posture: which rests are seated is the one posture classifier's verdict
+(:mod:`imupipe.kinematics.seatedness`, through the motion stage's phases of kind ``PostureClass.SEATED``); this
+module only grows each seated rest to the instants the seat starts and stops bearing load.
 """
 
 from __future__ import annotations

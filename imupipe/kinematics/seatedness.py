@@ -22,7 +22,7 @@ exist). It lives in ``kinematics``, the lowest package that needs it: the static
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Mapping, Sequence
 from enum import StrEnum
 
 import numpy as np
@@ -99,3 +99,32 @@ def classify_pose(pose_rad: Mapping[str, float], threshold: float = 0.5) -> tupl
     if s < IMPLAUSIBLE_BELOW:
         return PostureClass.IMPLAUSIBLE, float(s)
     return (PostureClass.SEATED if s >= threshold else PostureClass.STANDING), float(s)
+
+
+def posture_by_heights(combined_m: Sequence[float], min_rise_m: float) -> list[PostureClass]:
+    """Posture of each still window from the height changes of the movements between them.
+
+    A window is standing when the body comes down by at least ``min_rise_m`` after it or rose by as much before
+    it, seated in the mirror case; ``UNKNOWN`` when neither or both hold (a change too small, or contradictory).
+
+    Args:
+        combined_m: Height change of each movement between consecutive still windows [m] (NaN: untrusted).
+        min_rise_m: Least height change that tells the postures apart [m] (typ. 0.1).
+
+    Returns:
+        The ``len(combined_m) + 1`` windows' postures, in order.
+    """
+    out = []
+    for j in range(len(combined_m) + 1):
+        before = combined_m[j - 1] if j > 0 else float("nan")
+        after = combined_m[j] if j < len(combined_m) else float("nan")
+        standing = after <= -min_rise_m or before >= min_rise_m
+        seated = after >= min_rise_m or before <= -min_rise_m
+        out.append(
+            PostureClass.STANDING
+            if standing and not seated
+            else PostureClass.SEATED
+            if seated and not standing
+            else PostureClass.UNKNOWN
+        )
+    return out

@@ -49,7 +49,7 @@ from .heights import height_change_m
 from .params import AnglesParams
 from .posture import Posture
 from .reference import UPRIGHT_INSTANTS, StaticWindow, instants_window, upright_half_width
-from .seatedness import SEATED_POSE_RAD, PostureClass, classify_pose
+from .seatedness import SEATED_POSE_RAD, PostureClass, classify_pose, posture_by_heights
 
 #: Source of a static window taken after a seated first still window.
 STANDING_AFTER_SEATED = "detected_standing_after_seated_start"
@@ -61,20 +61,30 @@ MAX_MOVEMENT_S = 10.0
 #: a user who declares a seated static pose wants the seated window. The declared pose is classified by the one
 #: posture classifier (:func:`declared_posture`) with its seated threshold at this thigh angle.
 UPRIGHT_THIGH_MAX_RAD = np.pi / 4
-
-
-def declared_posture(params: AnglesParams) -> PostureClass:
-    """The posture of the declared static pose ``static_pose_rad`` (shank, thigh, trunk, arm) by
-    :func:`~imupipe.kinematics.seatedness.classify_pose`, seated from a thigh :data:`UPRIGHT_THIGH_MAX_RAD`
-    forward of vertical; a thigh bent backwards by more than half a seated pose is ``IMPLAUSIBLE``."""
-    shank, thigh, trunk, arm = params.static_pose_rad
-    pose = {"shank": shank, "thigh": thigh, "trunk": trunk, "arm": arm}
-    return classify_pose(pose, threshold=UPRIGHT_THIGH_MAX_RAD / abs(SEATED_POSE_RAD["thigh"]))[0]
 #: Shortest still run that delimits a movement [s] (zero velocity there), shorter than a static window.
 REST_MIN_S = 0.3
 #: How far the integration of a movement reaches into each still window [s] (at most half of it): the still test
 #: ends while the body already moves slowly (rate threshold, smoothing), where the velocity is not yet zero.
 REST_MARGIN_S = 0.5
+
+
+def declared_posture(params: AnglesParams) -> PostureClass:
+    """The posture of the declared static pose by the one pose classifier.
+
+    :func:`~imupipe.kinematics.seatedness.classify_pose` on ``static_pose_rad`` (shank, thigh, trunk, arm [rad];
+    only the thigh votes when it is there), seated from a thigh :data:`UPRIGHT_THIGH_MAX_RAD` forward of vertical.
+    Before the classifier this test was ``|thigh| > UPRIGHT_THIGH_MAX_RAD``; the two differ only for a thigh
+    declared 0.725 to 0.785 rad behind vertical, now ``IMPLAUSIBLE`` (and so not standing) as everything beyond.
+
+    Args:
+        params: The angles stage's parameters (``static_pose_rad``).
+
+    Returns:
+        ``STANDING``, ``SEATED`` or ``IMPLAUSIBLE`` (a thigh bent backwards by more than half a seated pose).
+    """
+    shank, thigh, trunk, arm = params.static_pose_rad
+    pose = {"shank": shank, "thigh": thigh, "trunk": trunk, "arm": arm}
+    return classify_pose(pose, threshold=UPRIGHT_THIGH_MAX_RAD / abs(SEATED_POSE_RAD["thigh"]))[0]
 
 
 def still_mask(
@@ -311,7 +321,7 @@ def _height_cue(
         values = [m["height_change_m"][s] for s in sensors if np.isfinite(m["height_change_m"][s])]
         m["combined_m"] = float(np.mean(values)) if values else float("nan")
     evidence.update(cue="height_change", sensors=sensors)
-    return evidence, _postures([m["combined_m"] for m in movements], params.static_min_rise_m)
+    return evidence, posture_by_heights([m["combined_m"] for m in movements], params.static_min_rise_m)
 
 
 def _check_against_posture(
@@ -356,24 +366,6 @@ def _by_posture(
         f"{n} upright instant{'s' if n != 1 else ''} of full extension ({posture.reason})"
     )
     return window, evidence
-
-
-def _postures(combined_m: list[float], min_rise_m: float) -> list[PostureClass]:
-    """Posture of each of the len + 1 still windows from the height change of the movements between them."""
-    out = []
-    for j in range(len(combined_m) + 1):
-        before = combined_m[j - 1] if j > 0 else float("nan")
-        after = combined_m[j] if j < len(combined_m) else float("nan")
-        standing = after <= -min_rise_m or before >= min_rise_m
-        seated = after >= min_rise_m or before <= -min_rise_m
-        out.append(
-            PostureClass.STANDING
-            if standing and not seated
-            else PostureClass.SEATED
-            if seated and not standing
-            else PostureClass.UNKNOWN
-        )
-    return out
 
 
 def find_static_window(

@@ -24,9 +24,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from imupipe.kinematics.seatedness import PostureClass
 from imupipe.motion.params import PhaseParams
 
-SEATED, STANDING = "seated", "standing"
+SEATED, STANDING = PostureClass.SEATED, PostureClass.STANDING
 
 
 @dataclass(frozen=True)
@@ -34,13 +35,13 @@ class Episode:
     """One posture held over samples ``first..last`` (inclusive).
 
     Attributes:
-        posture: ``"seated"`` or ``"standing"``.
+        posture: ``SEATED`` or ``STANDING`` (a :class:`~imupipe.kinematics.seatedness.PostureClass`).
         first, last: Sample indices (inclusive).
         after_gap: A NaN gap longer than ``max_gap_s`` precedes it (the change into it is unknown).
         dwell: ``(first, last)`` of the longest slow run inside a seated episode ((-1, -1) when none).
     """
 
-    posture: str
+    posture: PostureClass
     first: int
     last: int
     after_gap: bool = False
@@ -91,7 +92,7 @@ def schmitt_episodes(seatedness: np.ndarray, p: PhaseParams, max_gap: int) -> li
     """Posture episodes from the seatedness with hysteresis (module docstring), before the physics filter."""
     s = np.asarray(seatedness, dtype=float)
     out: list[Episode] = []
-    state: str | None = None
+    state: PostureClass | None = None
     first = 0
     gap = 0
     after_gap = False

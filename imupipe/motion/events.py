@@ -36,6 +36,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from imupipe.fusion.still import moving_average
+from imupipe.kinematics.seatedness import SEATED_POSE_RAD
 from imupipe.motion.activity import REST, velocity_noise
 from imupipe.motion.edges import (
     crossing,
@@ -47,7 +48,7 @@ from imupipe.motion.edges import (
 )
 from imupipe.motion.episodes import Core, Episode
 from imupipe.motion.params import PhaseParams
-from imupipe.motion.posture import SEATED_POSE_RAD, PostureSignal
+from imupipe.motion.posture import PostureSignal
 
 #: How each event is found, by what the sensors give (``phases.json`` ``events_method``).
 METHODS = {

@@ -31,7 +31,7 @@ from imupipe.motion.activity import (
     velocity_noise,
 )
 from imupipe.motion.clinical import Repetition, clinical_figures, pair_repetitions
-from imupipe.motion.episodes import Episode, find_episodes
+from imupipe.motion.episodes import SEATED, STANDING, Episode, find_episodes
 from imupipe.motion.events import METHODS, RiseEvents, SitEvents, make_signals, transition_events
 from imupipe.motion.params import PhaseParams
 from imupipe.motion.posture import PostureSignal, posture_signal, velocity_from_angles
@@ -223,7 +223,7 @@ def _assemble(
 
 def _rest(t: np.ndarray, a: int, b: int, posture: PostureSignal, episodes: list[Episode]) -> Phase:
     """A standing or seated phase over samples a..b: the posture of the episode covering most of it."""
-    overlap = {"seated": 0, "standing": 0}
+    overlap = {SEATED: 0, STANDING: 0}
     for e in episodes:
         overlap[e.posture] += max(0, min(b, e.last) - max(a, e.first) + 1)
     kind = max(overlap, key=lambda k: overlap[k])

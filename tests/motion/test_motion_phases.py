@@ -11,8 +11,8 @@ from motion_truth import make_case
 from real_tibia import tibia_inclination
 
 from imupipe.errors import MotionGeneratorError
-from imupipe.motion.phases import detect_phases
 from imupipe.kinematics.seatedness import PostureClass, classify_pose
+from imupipe.motion.phases import detect_phases
 from imupipe.motion.posture import posture_levels, posture_signal, two_class_split
 
 TOL_S = 0.2
