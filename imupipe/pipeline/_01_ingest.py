@@ -9,20 +9,19 @@ from typing import Any
 from imupipe.config import Config
 from imupipe.errors import ConfigError
 from imupipe.pipeline.base import NoInputs, Stage, StageResult, files_of
+from imupipe.pipeline.files import read_configured, table_layout
 from imupipe.report.summaries import IngestSummary
 
 
 def input_files(cfg: Config) -> list[Path]:
     """Every file the recording stands for (hashed for the cache key and the provenance)."""
     from imupipe.io.recording import recording_files
-    from imupipe.io.table_layout import layout_from_mapping
 
     src = cfg.input.path
     out: list[Path] = []
     if src:
         source = [Path(p) for p in src] if isinstance(src, list) else Path(src)
-        table = layout_from_mapping(cfg.input.table.model_dump()) if cfg.input.table.sensors else None
-        out += recording_files(source, format=cfg.input.format, table=table)
+        out += recording_files(source, format=cfg.input.format, table=table_layout(cfg))
     if cfg.input.mapping_xml:
         out += files_of(cfg.input.mapping_xml)
     return out
@@ -30,8 +29,6 @@ def input_files(cfg: Config) -> list[Path]:
 
 def run(inputs: NoInputs, cfg: Config, out_dir: Path) -> StageResult:
     """Read and synchronise the recording; its summary (sensors, rate, samples, dropped packets)."""
-    from imupipe.io.recording import read_recording
-    from imupipe.io.table_layout import layout_from_mapping
     from imupipe.io.trial import summarise
 
     src = cfg.input.path
@@ -40,14 +37,11 @@ def run(inputs: NoInputs, cfg: Config, out_dir: Path) -> StageResult:
             "config: key 'input.path' is required (a folder of exports, a list of files or an .mvnx)"
         )
     source = [Path(p) for p in src] if isinstance(src, list) else Path(src)
-    trial = read_recording(
+    trial = read_configured(
         source,
-        format=cfg.input.format,
-        table=layout_from_mapping(cfg.input.table.model_dump()) if cfg.input.table.sensors else None,
-        rate_hz=cfg.input.rate_hz,
+        cfg,
         sensors=dict(cfg.input.sensors) or None,
         mapping_xml=cfg.input.mapping_xml,
-        max_interp_gap=cfg.input.max_interp_gap,
         side=cfg.input.side[0],
     )
     summary = IngestSummary.from_recording(summarise(trial), sensors=len(trial.sensors))

@@ -55,19 +55,7 @@ def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
     gen_params = GeneratorParams(reversal_k=m.reversal_k, min_snr=m.min_snr, degree=cfg.vhc.degree)
     choice = choose_generator(t, q, q_std, phases.transitions, generator=m.generator, params=gen_params)
     write_json(out_dir / GENERATOR, choice.to_json())
-    kinds = [p.kind for p in phases.transitions]
-    clinical = phases.clinical
-    summary = MotionSummary(
-        transitions=len(kinds),
-        stand_to_sit=kinds.count("stand_to_sit"),
-        sit_to_stand=kinds.count("sit_to_stand"),
-        generator=choice.name,
-        repetitions=len(phases.repetitions),
-        clinical={k: clinical.get(k) for k in ("five_times_sts_s", "count_30s", "first_movement_s")},
-        posture_coordinates=tuple(phases.posture.coordinates) if phases.posture is not None else (),
-        max_theta_departure_rad=max((p.theta.max_departure_rad for p in choice.phases), default=None),
-        generator_residual_rad=choice.constraint_residual_rad,
-    )
+    summary = MotionSummary.from_results(phases, choice)
     return StageResult(artifact=MotionArtifact(phases, choice), summary=summary, outputs=(PHASES, GENERATOR))
 
 

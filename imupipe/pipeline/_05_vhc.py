@@ -6,8 +6,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
 from imupipe.config import Config
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.artifacts import MotionArtifact, VhcArtifact
@@ -31,7 +29,7 @@ class VhcInputs:
 def run(inputs: VhcInputs, cfg: Config, out_dir: Path) -> StageResult:
     """Fit the constraints, write vhc.json; the fitted phases for the recording."""
     from imupipe.vhc.fit import VhcParams, fit_vhc
-    from imupipe.viz.log import VhcPhaseSeries
+    from imupipe.viz.log import vhc_phase_series
 
     t, q, qd, _ = inputs.angles.available_series()
     choice = inputs.motion.choice
@@ -43,27 +41,8 @@ def run(inputs: VhcInputs, cfg: Config, out_dir: Path) -> StageResult:
     result = fit_vhc(t, q, qd, choice, params=params)
     doc = result.to_json()
     write_json(out_dir / OUTPUT, doc)
-    worst = max(
-        (max(p["rms_residual_rad"].values(), default=0.0) for p in doc["phases"]), default=float("nan")
-    )
-    summary = VhcSummary(
-        generator=result.generator,
-        degree=result.degree,
-        phases=len(result.phases),
-        worst_rms_deg=float(np.degrees(worst)),
-        pooled_kinds=tuple(p.kind for p in result.pooled),
-    )
-    series = tuple(
-        VhcPhaseSeries(
-            label=f"{ph.kind} {i + 1}",
-            time_s=t[gen.start_index : gen.end_index + 1],
-            generator=result.generator,
-            theta_rad=np.asarray(gen.theta.theta_rad),
-            q_rad={k: v[gen.start_index : gen.end_index + 1] for k, v in q.items() if k != result.generator},
-            coefficients=ph.coefficients(),
-        )
-        for i, (ph, gen) in enumerate(zip(result.phases, choice.phases, strict=True))
-    )
+    summary = VhcSummary.from_document(result, doc)
+    series = vhc_phase_series(t, q, result, choice)
     return StageResult(artifact=VhcArtifact(result, series), summary=summary, outputs=(OUTPUT,))
 
 

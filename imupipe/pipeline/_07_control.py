@@ -32,58 +32,10 @@ class ControlInputs:
 
 def run(inputs: ControlInputs, cfg: Config, out_dir: Path) -> StageResult:
     """Drive the model along the fitted (or the nearest feasible) constraint; write control.json."""
-    from imupipe.control.constraint_choice import FeasibleSettings, OrbitStart, plan_control
-    from imupipe.control.validity import orbit_validity
-    from imupipe.dynamics.driven_angles import held_joints_json, model_angles
-    from imupipe.dynamics.fitted_constraint import joint_constraint
-    from imupipe.dynamics.recorded_phases import recorded_check, recorded_selection
-
-    c, model, phases = cfg.control, inputs.model, inputs.motion.choice.phases
-    angles, held = model_angles(inputs.angles, model.joint_names, c.shoulder_if_unmeasured_rad)
-    fitted = joint_constraint(inputs.vhc.result, model.joint_names, c.phase, held)
-    start = OrbitStart(c.theta0_rad, c.thetadot0_rad_s, c.stop_at_rest)
-    feasible = FeasibleSettings(
-        c.feasible_degree,
-        c.feasible_end_at_rest,
-        c.feasible_alpha_margin,
-        c.feasible_min_rate_rad_s,
-        c.feasible_min_rate_fraction,
-        c.feasible_max_rate_rad_s,
+    art = control_chain.recorded_control(
+        inputs.model, inputs.angles, inputs.vhc.result, inputs.motion.choice.phases, cfg.control
     )
-    plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase)
-    vhc = fitted.constraint
-    art = control_chain.synthesise(
-        model,
-        vhc.generator,
-        plan.polynomials,
-        theta0=plan.theta0_rad,
-        thetadot0=plan.thetadot0_rad_s,
-        theta_end=plan.theta_end_rad,
-        stop_at_rest=plan.stop_at_rest,
-        q_weights=c.Q,
-        r_weights=c.R,
-        torque_limit_nm=c.torque_limit_nm,
-        table_points=c.n_grid,
-        riccati_tol=c.riccati_tol,
-        generator_weights=None if vhc.is_joint_generator else vhc.weights_by_joint(),
-    )
-    doc, reduced = art.doc, art.controller.system.orbit.reduced
-    doc["phase"] = c.phase
-    if held:
-        doc["held_joints"] = held_joints_json(held)
-    doc.update(constraint=plan.constraint, constraint_reason=plan.reason)
-    if plan.feasible_block is not None:
-        doc["feasible_constraint"] = plan.feasible_block
-    on_feasible = plan.constraint == "feasible"
-    doc["validity"] = orbit_validity(
-        art.controller.system,
-        fitted.theta_range,
-        theta0_given=plan.theta0_given,
-        fitted=vhc if on_feasible else None,
-    )
-    doc["recorded"] = recorded_check(reduced, model, vhc, angles, phases, c.phase, c.recorded_max_phases)
-    n_kind = sum(p.kind == c.phase for p in phases)
-    doc["recorded_phases"] = recorded_selection(len(doc["recorded"]), n_kind, c.recorded_max_phases)
+    doc = art.doc
     write_json(out_dir / OUTPUT, doc)
     summary = ControlSummary.from_control_json(doc, art.solve_time_s)
     return StageResult(artifact=art, summary=summary, outputs=(OUTPUT,))

@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from imupipe.config.schema import ModelConfig
+from imupipe.config.schema import ControlConfig, ModelConfig
 
 
 @dataclass(frozen=True, eq=False)
@@ -107,6 +107,76 @@ def synthesise(
     solve_time = float(doc.pop("riccati_solve_time_s", controller.riccati_solve_time_s))  # the one wall time
     doc["riccati_tol"] = float(riccati_tol)
     return ControlArtifact(controller=controller, doc=doc, solve_time_s=solve_time)
+
+
+def recorded_control(
+    model: Any, recorded: Any, vhc_result: Any, phases: Sequence[Any], c: ControlConfig
+) -> ControlArtifact:
+    """The control stage's design on the recording: the fitted (or the nearest feasible) constraint, its orbit
+    and controller, and the whole ``control.json`` (validity of the orbit, the recorded phases' check).
+
+    Args:
+        model: The :class:`~imupipe.dynamics.model.PlanarModel`.
+        recorded: The recorded :class:`~imupipe.kinematics.AnglesResult`.
+        vhc_result: The fitted constraints (:class:`~imupipe.vhc.fit.VhcResult`).
+        phases: The motion generator's phases (``MotionArtifact.choice.phases``).
+        c: ``[control]``.
+
+    Returns:
+        The controller and its ``control.json`` document.
+    """
+    from imupipe.control.constraint_choice import FeasibleSettings, OrbitStart, plan_control
+    from imupipe.control.validity import orbit_validity
+    from imupipe.dynamics.driven_angles import held_joints_json, model_angles
+    from imupipe.dynamics.fitted_constraint import joint_constraint
+    from imupipe.dynamics.recorded_phases import recorded_check, recorded_selection
+
+    angles, held = model_angles(recorded, model.joint_names, c.shoulder_if_unmeasured_rad)
+    fitted = joint_constraint(vhc_result, model.joint_names, c.phase, held)
+    start = OrbitStart(c.theta0_rad, c.thetadot0_rad_s, c.stop_at_rest)
+    feasible = FeasibleSettings(
+        c.feasible_degree,
+        c.feasible_end_at_rest,
+        c.feasible_alpha_margin,
+        c.feasible_min_rate_rad_s,
+        c.feasible_min_rate_fraction,
+        c.feasible_max_rate_rad_s,
+    )
+    plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase)
+    vhc = fitted.constraint
+    art = synthesise(
+        model,
+        vhc.generator,
+        plan.polynomials,
+        theta0=plan.theta0_rad,
+        thetadot0=plan.thetadot0_rad_s,
+        theta_end=plan.theta_end_rad,
+        stop_at_rest=plan.stop_at_rest,
+        q_weights=c.Q,
+        r_weights=c.R,
+        torque_limit_nm=c.torque_limit_nm,
+        table_points=c.n_grid,
+        riccati_tol=c.riccati_tol,
+        generator_weights=None if vhc.is_joint_generator else vhc.weights_by_joint(),
+    )
+    doc, reduced = art.doc, art.controller.system.orbit.reduced
+    doc["phase"] = c.phase
+    if held:
+        doc["held_joints"] = held_joints_json(held)
+    doc.update(constraint=plan.constraint, constraint_reason=plan.reason)
+    if plan.feasible_block is not None:
+        doc["feasible_constraint"] = plan.feasible_block
+    on_feasible = plan.constraint == "feasible"
+    doc["validity"] = orbit_validity(
+        art.controller.system,
+        fitted.theta_range,
+        theta0_given=plan.theta0_given,
+        fitted=vhc if on_feasible else None,
+    )
+    doc["recorded"] = recorded_check(reduced, model, vhc, angles, phases, c.phase, c.recorded_max_phases)
+    n_kind = sum(p.kind == c.phase for p in phases)
+    doc["recorded_phases"] = recorded_selection(len(doc["recorded"]), n_kind, c.recorded_max_phases)
+    return art  # its doc, completed in place
 
 
 def headline(doc: Mapping[str, Any]) -> dict[str, Any]:

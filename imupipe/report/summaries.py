@@ -11,9 +11,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
 
 from imupipe.report.status import Summary
+
+if TYPE_CHECKING:
+    from imupipe.motion.generator import GeneratorChoice
+    from imupipe.motion.phases import PhasesResult
+    from imupipe.vhc.fit import VhcResult
 
 
 def _given(**values: Any) -> dict[str, Any]:
@@ -118,6 +125,36 @@ class FusionSummary(Summary):
     max_acc_gated_fraction: float | None = None
     max_mag_gated_fraction: float | None = None
 
+    @classmethod
+    def from_stats(
+        cls,
+        sensor_stats: Mapping[str, Any],
+        mode: str,
+        quality: Any,
+        rows_without_orientation: int,
+    ) -> FusionSummary:
+        """The summary of a fusion run.
+
+        Args:
+            sensor_stats: Per device ID the filter's statistics, JSON-ready.
+            mode: ``fusion.mode``.
+            quality: The :class:`imupipe.quality.QualityReport` (its ``summary()`` and ``warnings``).
+            rows_without_orientation: Samples left out of the .sto.
+        """
+        acc = [s.get("acc_gated_fraction") for s in sensor_stats.values()]
+        mag = [s.get("mag_gated_fraction") for s in sensor_stats.values()]
+        acc = [a for a in acc if isinstance(a, float)]
+        mag = [m for m in mag if isinstance(m, float)]
+        return cls(
+            sensor_stats=sensor_stats,
+            mode=mode,
+            quality=quality.summary(),
+            quality_warnings=tuple(quality.warnings),
+            rows_without_orientation=rows_without_orientation,
+            max_acc_gated_fraction=max(acc) if acc else None,
+            max_mag_gated_fraction=max(mag) if mag else None,
+        )
+
     def headline(self) -> dict[str, Any]:
         """Sensors, mode, rows without an orientation (when any), the largest gated fractions (when known)."""
         return {
@@ -196,6 +233,23 @@ class MotionSummary(Summary):
     max_theta_departure_rad: float | None
     generator_residual_rad: Mapping[str, float] = field(default_factory=dict)
 
+    @classmethod
+    def from_results(cls, phases: PhasesResult, choice: GeneratorChoice) -> MotionSummary:
+        """The summary of the phases and the generator chosen on them."""
+        kinds = [p.kind for p in phases.transitions]
+        clinical = phases.clinical
+        return cls(
+            transitions=len(kinds),
+            stand_to_sit=kinds.count("stand_to_sit"),
+            sit_to_stand=kinds.count("sit_to_stand"),
+            generator=choice.name,
+            repetitions=len(phases.repetitions),
+            clinical={k: clinical.get(k) for k in ("five_times_sts_s", "count_30s", "first_movement_s")},
+            posture_coordinates=tuple(phases.posture.coordinates) if phases.posture is not None else (),
+            max_theta_departure_rad=max((p.theta.max_departure_rad for p in choice.phases), default=None),
+            generator_residual_rad=choice.constraint_residual_rad,
+        )
+
     def headline(self) -> dict[str, Any]:
         """Transitions by kind and the generator."""
         return {
@@ -231,6 +285,20 @@ class VhcSummary(Summary):
     phases: int
     worst_rms_deg: float
     pooled_kinds: tuple[str, ...] = ()
+
+    @classmethod
+    def from_document(cls, result: VhcResult, doc: Mapping[str, Any]) -> VhcSummary:
+        """The summary of a fit and its ``vhc.json`` document (``result.to_json()``)."""
+        worst = max(
+            (max(p["rms_residual_rad"].values(), default=0.0) for p in doc["phases"]), default=float("nan")
+        )
+        return cls(
+            generator=result.generator,
+            degree=result.degree,
+            phases=len(result.phases),
+            worst_rms_deg=float(np.degrees(worst)),
+            pooled_kinds=tuple(p.kind for p in result.pooled),
+        )
 
     def headline(self) -> dict[str, Any]:
         """Generator, degree, phases, worst RMS residual [deg]."""

@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numba import njit
@@ -17,6 +17,10 @@ from numba import njit
 from imupipe.conventions import JOINTS, SEGMENTS
 from imupipe.viz import paths
 from imupipe.viz.stick import SEGMENT_FRACTIONS, stick_points
+
+if TYPE_CHECKING:
+    from imupipe.motion.generator import GeneratorChoice
+    from imupipe.vhc.fit import VhcResult
 
 _AXES = ["x", "y", "z"]
 _COLORS = [[230, 60, 60], [60, 170, 60], [60, 90, 230]]
@@ -202,6 +206,32 @@ class VhcPhaseSeries:
     theta_rad: np.ndarray
     q_rad: Mapping[str, np.ndarray]
     coefficients: Mapping[str, Sequence[float]]
+
+
+def vhc_phase_series(
+    time_s: np.ndarray, q_rad: Mapping[str, np.ndarray], result: VhcResult, choice: GeneratorChoice
+) -> tuple[VhcPhaseSeries, ...]:
+    """Every fitted transition phase as the recording shows it.
+
+    Args:
+        time_s: (N,) the recording's time [s].
+        q_rad: Coordinate -> (N,) its angle [rad] (the fitted coordinates and the generator).
+        result: The fit (its phases in the order of ``choice.phases``).
+        choice: The motion generator with each phase's sample range and monotone theta.
+    """
+    return tuple(
+        VhcPhaseSeries(
+            label=f"{ph.kind} {i + 1}",
+            time_s=time_s[gen.start_index : gen.end_index + 1],
+            generator=result.generator,
+            theta_rad=np.asarray(gen.theta.theta_rad),
+            q_rad={
+                k: v[gen.start_index : gen.end_index + 1] for k, v in q_rad.items() if k != result.generator
+            },
+            coefficients=ph.coefficients(),
+        )
+        for i, (ph, gen) in enumerate(zip(result.phases, choice.phases, strict=True))
+    )
 
 
 def log_vhc(rec: Any, phases: Sequence[VhcPhaseSeries]) -> None:
