@@ -82,6 +82,7 @@ class Stage:
     run_inputs: tuple[str, ...] = ()
 
     def __post_init__(self) -> None:
+        """Refuse a stage whose inputs dataclass does not match its ``needs``, ``run_inputs`` and ``optional``."""
         required, defaulted = input_fields(self.inputs)
         if set(required) != {*self.needs, *self.run_inputs} or set(defaulted) != set(self.optional):
             raise TypeError(

@@ -180,6 +180,8 @@ def recorded_control(
 
 
 def headline(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The control stage's headline from ``control.json``: generator, orbit kind, period [s], Riccati residual
+    and the largest closed-loop Floquet multiplier's modulus (when any)."""
     mags = [abs(complex(*m)) for m in doc.get("closed_loop_multipliers", [])]
     out = {
         "generator": doc["generator"],
@@ -321,6 +323,7 @@ def diverged_document(
 
 
 def log_control(rec: Any, artifact: ControlArtifact) -> None:
+    """Log the orbit, its phase portrait and the gains along it to the rerun stream ``rec``."""
     from imupipe.viz.log import log_gains, log_orbit, log_phase_portrait
 
     c = artifact.controller
@@ -336,6 +339,7 @@ def log_control(rec: Any, artifact: ControlArtifact) -> None:
 
 
 def log_simulation_result(rec: Any, result: Any) -> None:
+    """Log the closed loop's joint angles, torques and orbit distance to ``rec`` (nothing without a result)."""
     from imupipe.viz.log import log_simulation
 
     if result is None:
@@ -347,6 +351,7 @@ def log_simulation_result(rec: Any, result: Any) -> None:
 
 
 def result_joint_names(result: Any) -> tuple[str, ...]:
+    """The joint names of a simulation result: the contract's human4 joints, else ``q0``, ``q1``, ..."""
     from imupipe.conventions import JOINTS
 
     n = result.q.shape[1]

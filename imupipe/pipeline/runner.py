@@ -82,6 +82,7 @@ class RunOutcome:
 
 
 def _check_dirs(cfg: Config, out_dir: Path) -> None:
+    """Refuse a run without ``input.path`` or whose result folder cannot be used, before anything runs."""
     if not cfg.input.path:
         raise ConfigError(
             "config: key 'input.path' is required (a folder of exports, a list of files or an .mvnx)"
@@ -152,6 +153,7 @@ def _run_locked(
     argv: Sequence[str] | None,
     say: Callable[[str], None],
 ) -> RunOutcome:
+    """The run with the result folder's lock held: every stage in order, then summary.json and the manifest."""
     t_start = time.perf_counter()
     chash = config_hash(cfg)
     remove_leftovers(out)
@@ -257,6 +259,7 @@ def _run_stage(run: _Run, stage: Stage) -> StageRecord:
 
 
 def _failed(run: _Run, stage: Stage, err: ImupipeError) -> StageRecord:
+    """Say that ``stage`` failed, drop its cache entry, record it ``FAILED`` with the error's line."""
     run.say(f"  {stage.name:<11} failed: {err}")
     run.cache.discard(stage.name)
     return StageRecord(stage.name, stage.description, StageStatus.FAILED, reason=str(err))
@@ -271,6 +274,7 @@ def _changed_input(files: dict[str, str]) -> str | None:
 
 
 def _manifest_entry(r: StageRecord, cache: StageCache, expected: dict[str, str | None]) -> dict[str, Any]:
+    """One stage's manifest entry: its status, its cache key and whether its files in the folder are kept."""
     key = cache.key(r.name)
     kept = r.status.produced or (r.status is StageStatus.NOT_RUN and key == expected.get(r.name))
     return {
@@ -324,6 +328,7 @@ def expected_keys(cfg: Config) -> dict[str, str | None]:
 def _summary(
     cfg: Config, records: list[StageRecord], timings: dict[str, float], warnings: list[str]
 ) -> dict[str, Any]:
+    """``summary.json``: every stage's typed summary as JSON, the outputs, the failures, timings, warnings."""
     return {
         "imupipe_version": __version__,
         "config_hash": config_hash(cfg),
@@ -342,6 +347,7 @@ def _summary(
 
 
 def _open_recording(cfg: Config) -> Any:
+    """The rerun recording stream of ``[viz]`` (None when visualisation is off)."""
     if not cfg.viz.enabled:
         return None
     from imupipe.viz.recording import new_recording
