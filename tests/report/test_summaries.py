@@ -101,3 +101,25 @@ def test_headline_line_says_why_a_stage_has_no_result() -> None:
     assert (
         run.summary("model", ModelSummary) is ran.summary and run.summary("simulation", ModelSummary) is None
     )
+
+
+class _Quality:
+    warnings = ("w",)
+
+    def summary(self) -> dict[str, bool]:
+        return {"enabled": True}
+
+
+gated = st.one_of(st.none(), st.floats(0.0, 1.0), st.integers(0, 1), st.just("n/a"))
+
+
+@given(st.lists(st.tuples(gated, gated), max_size=6), st.integers(0, 9))
+def test_fusion_summary_from_stats_takes_the_largest_float_fraction(pairs, rows) -> None:
+    stats = {f"s{i}": {"acc_gated_fraction": a, "mag_gated_fraction": m} for i, (a, m) in enumerate(pairs)}
+    s = FusionSummary.from_stats(stats, "9axis", _Quality(), rows)
+    accs = [a for a, _ in pairs if isinstance(a, float)]
+    mags = [m for _, m in pairs if isinstance(m, float)]
+    assert s.max_acc_gated_fraction == (max(accs) if accs else None)
+    assert s.max_mag_gated_fraction == (max(mags) if mags else None)
+    assert s.quality == {"enabled": True} and s.warnings == ("w",) and s.rows_without_orientation == rows
+    assert s.headline()["sensors"] == len(pairs)
