@@ -18,6 +18,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from imupipe.constants import GRAVITY_MPS2
+
 SEGMENTS: tuple[str, ...] = ("shank", "thigh", "trunk", "arm")
 JOINTS: tuple[str, ...] = ("ankle", "knee", "hip", "shoulder")
 #: The eight coordinates of the contract (``angles.csv``), joints first, then segments.
@@ -26,7 +28,7 @@ ANGLE_NAMES: tuple[str, ...] = JOINTS + SEGMENTS
 PARENT_SEGMENT: dict[str, str] = {"shank": "foot", "thigh": "shank", "trunk": "thigh", "arm": "trunk"}
 #: The joint whose rotation moves each segment relative to its parent.
 JOINT_OF_SEGMENT: dict[str, str] = dict(zip(SEGMENTS, JOINTS, strict=True))
-GRAVITY_MPS2 = 9.81
+#: Gravity in the world frame (z up) [m/s^2]; its norm :data:`imupipe.constants.GRAVITY_MPS2` (re-exported).
 GRAVITY_IN_WORLD_MPS2 = np.array([0.0, 0.0, -GRAVITY_MPS2])
 #: Mediolateral axis (pointing left) in the world frame: every sagittal angle is a rotation about it.
 MEDIOLATERAL_AXIS_IN_WORLD = np.array([0.0, 1.0, 0.0])

@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from imupipe.conventions import GRAVITY_MPS2
+from imupipe.constants import GRAVITY_MPS2
 
 from .zmp import BalanceSeries, SupportGeometry
 

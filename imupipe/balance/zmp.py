@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imupipe.conventions import GRAVITY_MPS2
+from imupipe.constants import GRAVITY_MPS2
 from imupipe.errors import ConfigError
 
 

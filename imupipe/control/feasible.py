@@ -52,14 +52,13 @@ from numpy.polynomial import Legendre, Polynomial
 from numpy.polynomial import legendre as leg
 from scipy.optimize import brentq
 
+from imupipe.constants import DEG_PER_RAD
 from imupipe.control.feasible_nlp import Attempt, solve_for_sign
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
 from imupipe.dynamics.singular import singular_points
 from imupipe.errors import ImupipeError, ModelError
-
-_DEG = 180.0 / np.pi
 
 
 @dataclass(frozen=True, eq=False)
@@ -370,9 +369,9 @@ def _result(problem: FeasibleVhcProblem, best: Attempt, attempts: list[Attempt])
     w = np.diag(1.0 / (2.0 * np.arange(diff.shape[1]) + 1.0))
     dense = np.linspace(lo, hi, 2001)
     names = problem.deviating_joints()
-    rms = {j: float(_DEG * np.sqrt(max(diff[r] @ w @ diff[r], 0.0))) for r, j in enumerate(names)}
+    rms = {j: float(DEG_PER_RAD * np.sqrt(max(diff[r] @ w @ diff[r], 0.0))) for r, j in enumerate(names)}
     mx = {
-        j: float(_DEG * np.max(np.abs(leg.legval((2 * dense - lo - hi) / (hi - lo), diff[r]))))
+        j: float(DEG_PER_RAD * np.max(np.abs(leg.legval((2 * dense - lo - hi) / (hi - lo), diff[r]))))
         for r, j in enumerate(names)
     }
     # Y on nodes + midpoints (the Hermite midpoint values), for the duration and the check.

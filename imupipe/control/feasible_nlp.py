@@ -11,6 +11,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.polynomial import legendre as leg
 
+from imupipe.constants import DEG_PER_RAD
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.reduced import VirtualConstraint
 from imupipe.dynamics.symbolic_rnea import passive_row_function
@@ -61,9 +62,6 @@ class FeasibleVhcProblem(Protocol):
     def fitted_legendre(self) -> np.ndarray: ...
     def deviation_map(self) -> np.ndarray: ...
     def alpha_scale(self) -> float: ...
-
-
-_DEG = 180.0 / np.pi
 
 
 @dataclass(frozen=True)
@@ -198,7 +196,9 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     if not fitted.is_joint_generator:
         diff = ca.mtimes(ca.DM(deviation), diff)
     wt = ca.DM(_weight(d, problem.regularisation))
-    objective = _DEG**2 * sum(ca.mtimes([diff[r, :], wt, diff[r, :].T]) for r in range(deviation.shape[0]))
+    objective = DEG_PER_RAD**2 * sum(
+        ca.mtimes([diff[r, :], wt, diff[r, :].T]) for r in range(deviation.shape[0])
+    )
     objective = objective / max(deviation.shape[0], 1)
     opti.minimize(objective)
 

@@ -23,6 +23,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, not_unit_quaternion_rows
 from imupipe.io.record import SensorRecord
@@ -33,13 +34,13 @@ from imupipe.io.xsens_text import read_file_bytes
 
 __all__ = ["MotionChannel", "MotionRecording", "find_motion_tsv", "read_bids_records", "read_motion_tsv"]
 
-_ACC_UNITS = {"m/s^2": 1.0, "m/s2": 1.0, "m s-2": 1.0, "m/s/s": 1.0, "g": 9.80665}
+_ACC_UNITS = {"m/s^2": 1.0, "m/s2": 1.0, "m s-2": 1.0, "m/s/s": 1.0, "g": STANDARD_GRAVITY_MPS2}
 _GYR_UNITS = {
     "rad/s": 1.0,
     "rad s-1": 1.0,
-    "deg/s": np.pi / 180.0,
-    "°/s": np.pi / 180.0,
-    "deg s-1": np.pi / 180.0,
+    "deg/s": RAD_PER_DEG,
+    "°/s": RAD_PER_DEG,
+    "deg s-1": RAD_PER_DEG,
 }
 #: Magnetic field -> Gauss (1 G = 100 uT); arbitrary units kept as they are.
 _MAG_UNITS = {"t": 1e4, "mt": 10.0, "ut": 1e-2, "µt": 1e-2, "μt": 1e-2, "nt": 1e-5, "g": 1.0, "gauss": 1.0}

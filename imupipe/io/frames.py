@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from imupipe.constants import GRAVITY_MPS2
 from imupipe.io.streams import SyncedSensor
 from imupipe.rotations import rotation_from_wxyz
 
@@ -40,7 +41,7 @@ def detect_global_frame(sensor: SyncedSensor) -> str:
     if ok.sum() < 1:
         return "unknown"
     rot = rotation_from_wxyz(q[ok])
-    if acc is not None and np.mean(rot.apply(acc[ok])[:, 2]) < 0.5 * 9.81:
+    if acc is not None and np.mean(rot.apply(acc[ok])[:, 2]) < 0.5 * GRAVITY_MPS2:
         return "unknown"  # gravity not along +z: orientation not sensor -> global z-up
     horizontal = np.mean(rot.apply(mag[ok]), axis=0)[:2]
     if np.linalg.norm(horizontal) < 1e-3:

@@ -12,9 +12,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
+from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
+
 #: Multipliers to SI / the record's units.
-ACC_UNITS = {"m/s^2": 1.0, "g": 9.80665}
-GYR_UNITS = {"rad/s": 1.0, "deg/s": 3.141592653589793 / 180.0}
+ACC_UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_MPS2}
+GYR_UNITS = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
 MAG_UNITS = {"a.u.": 1.0, "gauss": 1.0, "uT": 0.01}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
 

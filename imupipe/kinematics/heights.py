@@ -15,7 +15,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from ..conventions import GRAVITY_MPS2
+from ..constants import GRAVITY_MPS2
 
 
 def acceleration_in_world(

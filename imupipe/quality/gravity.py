@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
+from imupipe.constants import DEG_PER_RAD, RAD_PER_DEG
 from imupipe.fusion.kernels import quat_exp, quat_mul, quat_normalise
 from imupipe.quality.params import QualityParams
 
@@ -35,8 +36,8 @@ CANDIDATES: dict[str, tuple[float, float, float]] = {
     "y axis reversed": (1.0, -1.0, 1.0),
     "z axis reversed": (1.0, 1.0, -1.0),
     "all axes reversed": (-1.0, -1.0, -1.0),
-    "deg/s read as rad/s": (math.pi / 180.0,) * 3,
-    "rad/s converted as if deg/s": (180.0 / math.pi,) * 3,
+    "deg/s read as rad/s": (RAD_PER_DEG,) * 3,
+    "rad/s converted as if deg/s": (DEG_PER_RAD,) * 3,
 }
 
 #: Length of the stretch of a still window whose mean gravity direction anchors a movement [s].

@@ -11,9 +11,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from imupipe.constants import RAD_PER_DEG
 from imupipe.errors import ConfigError
-
-DEG = math.pi / 180.0
 
 
 @dataclass(frozen=True)
@@ -63,11 +62,11 @@ class QualityParams:
     still_rate_max_rad_s: float = 0.15
     still_acc_tol: float = 0.05
     still_smoothing_s: float = 0.2
-    min_tilt_change_rad: float = 10.0 * DEG
+    min_tilt_change_rad: float = 10.0 * RAD_PER_DEG
     max_movement_s: float = 30.0
-    gyro_gravity_warn_rad: float = 10.0 * DEG
-    gyro_gravity_refuse_rad: float = 30.0 * DEG
-    fix_explains_rad: float = 5.0 * DEG
+    gyro_gravity_warn_rad: float = 10.0 * RAD_PER_DEG
+    gyro_gravity_refuse_rad: float = 30.0 * RAD_PER_DEG
+    fix_explains_rad: float = 5.0 * RAD_PER_DEG
     acc_norm_warn_fraction: float = 0.03
     saturation_min_samples: int = 4
     nis_warn_factor: float = 25.0

@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from imupipe.constants import STANDARD_GRAVITY_MPS2
 from imupipe.errors import DataQualityError
 from imupipe.fusion import FusionResult
-from imupipe.fusion.params import STANDARD_GRAVITY_MPS2
 from imupipe.io.streams import SyncedSensor, SyncedTrial
 from imupipe.quality import messages
 from imupipe.quality.gravity import GravityCheck, check_gyro_against_gravity

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field, replace
 
+from imupipe.constants import GRAVITY_MPS2
 from imupipe.conventions import JOINTS, SEGMENTS
 from imupipe.errors import ConfigError
 from imupipe.synth.mounting import DEFAULT_FACE, FACES, SIDES, canonical_face
@@ -169,7 +170,7 @@ class SynthConfig:
     generator: str = "thigh"
     sensors: tuple[SensorSpec, ...] = field(default_factory=default_sensors)
     mount_tilt_rad: float = 0.2
-    acc_noise_density_mps2_rthz: float = 200e-6 * 9.81
+    acc_noise_density_mps2_rthz: float = 200e-6 * GRAVITY_MPS2  # 200 ug/sqrt(Hz) in the synthetic world's g
     gyr_noise_density_rad_s_rthz: float = math.radians(0.01)
     mag_noise_density_au_rthz: float = 5e-4
     gyr_bias_std_rad_s: float = math.radians(0.2)

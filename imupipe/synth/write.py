@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
+from imupipe.constants import GRAVITY_MPS2
 from imupipe.conventions import ISB_SIGN, JOINTS, SEGMENTS
 from imupipe.io.atomic import write_json, write_text
 from imupipe.io.xsens_text import write_mt_export
@@ -209,7 +210,7 @@ def _write_mvnx(trial: SynthTrial, path: Path) -> None:
     free = []
     for s in sens:
         rot = rotation_from_wxyz(s.world_from_sensor_quat_wxyz[c])
-        free.append(rot.apply(s.acc_true_in_sensor_mps2[c]) - np.array([0.0, 0.0, 9.81]))
+        free.append(rot.apply(s.acc_true_in_sensor_mps2[c]) - np.array([0.0, 0.0, GRAVITY_MPS2]))
     data["sensorFreeAcceleration"] = np.hstack(free)
     data["sensorMagneticField"] = np.hstack([s.mag_in_sensor_au[c] for s in sens])
     ja = np.zeros((n, 3 * len(JOINTS)))
