@@ -12,7 +12,7 @@ from typing import Any, Literal
 
 from pydantic import Field, model_validator
 
-from imupipe.config._base import _Section
+from imupipe.config._base import _Section, signature_default
 from imupipe.config.interaction import (
     AdmittanceConfig,
     AssistConfig,
@@ -22,8 +22,12 @@ from imupipe.config.interaction import (
 )
 from imupipe.config.quality import QualityConfig
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
-from imupipe.motion.generator import GeneratorParams
+from imupipe.control.synthesis import build_controller_problem
+from imupipe.motion.generator import GeneratorParams, choose_generator
 from imupipe.motion.params import PhaseParams
+from imupipe.simulation.closed_loop import SimulationOptions
+from imupipe.simulation.perturbed import simulate_perturbed
+from imupipe.vhc.fit import VhcParams
 
 __all__ = [
     "AdmittanceConfig",
@@ -46,6 +50,8 @@ __all__ = [
 
 _PHASE = PhaseParams()
 _GEN = GeneratorParams()
+_VHC = VhcParams()
+_SIM = SimulationOptions()
 
 
 def _motion(name: str, text: str, example: Any, **bounds: Any) -> Any:
@@ -60,7 +66,7 @@ class MotionConfig(_Section):
     ``imupipe.motion.generator.GeneratorParams``."""
 
     generator: str = Field(
-        default="auto",
+        default=signature_default(choose_generator, "generator"),
         description="[-] Coordinate used as motion generator theta (e.g. `thigh`, `knee`); `auto`: the candidate "
         "whose constraint fit of the others is best among the monotonic ones.",
         examples=["auto"],
@@ -145,18 +151,19 @@ class MotionConfig(_Section):
 
 
 class VhcConfig(_Section):
-    """Virtual holonomic constraints q_j = Phi_j(theta), polynomial per phase and pooled (``imupipe.vhc``)."""
+    """Virtual holonomic constraints q_j = Phi_j(theta), polynomial per phase and pooled (``imupipe.vhc``).
+    Defaults are those of :class:`imupipe.vhc.fit.VhcParams`."""
 
     degree: int = Field(
-        default=3, ge=1, le=9, description="[-] Polynomial degree of each constraint.", examples=[3]
+        default=_VHC.degree, ge=1, le=9, description="[-] Polynomial degree of each constraint.", examples=[3]
     )
     constrain_rest_poses: bool = Field(
-        default=False,
+        default=_VHC.constrain_rest_poses,
         description="[-] Force each fit through the rest poses before and after the phase.",
         examples=[False],
     )
     rest_window_s: float = Field(
-        default=0.3,
+        default=_VHC.rest_window_s,
         gt=0,
         description="[s] Length of the rest windows whose medians give those poses.",
         examples=[0.3],
@@ -203,7 +210,13 @@ class ModelConfig(_Section):
 
 
 class ControlConfig(_Section):
-    """Reduced dynamics, orbit, transverse linearisation and the (periodic or finite-horizon) Riccati LQR."""
+    """Reduced dynamics, orbit, transverse linearisation and the (periodic or finite-horizon) Riccati LQR.
+
+    ``n_grid``, ``riccati_tol`` and ``torque_limit_nm`` default to those of
+    :func:`imupipe.control.synthesis.build_controller_problem`; the orbit's start and the ``feasible_*`` settings
+    (:class:`~imupipe.control.constraint_choice.OrbitStart`, :class:`~imupipe.control.constraint_choice.FeasibleSettings`)
+    have their one default here.
+    """
 
     enabled: bool = Field(
         default=True,
@@ -240,13 +253,13 @@ class ControlConfig(_Section):
         examples=[[1.0]],
     )
     n_grid: int = Field(
-        default=401,
+        default=signature_default(build_controller_problem, "table_points"),
         ge=16,
         description="[samples] Points of the orbit and K(t) tables over one period or horizon.",
         examples=[401],
     )
     torque_limit_nm: float | None = Field(
-        default=None,
+        default=signature_default(build_controller_problem, "torque_limit_nm"),
         gt=0,
         description="[N m] Torque saturation per actuated joint; None: unlimited.",
         examples=[150.0],
@@ -267,7 +280,7 @@ class ControlConfig(_Section):
         examples=[10],
     )
     riccati_tol: float = Field(
-        default=1e-8,
+        default=signature_default(build_controller_problem, "tol"),
         gt=0,
         lt=1,
         description="[-] Relative accuracy of the Riccati solution P(t).",
@@ -329,10 +342,16 @@ class ControlConfig(_Section):
 
 
 class SimulationConfig(_Section):
-    """Closed-loop nonlinear simulation from a perturbed initial state (``imupipe.simulation``)."""
+    """Closed-loop nonlinear simulation from a perturbed initial state (``imupipe.simulation``).
+
+    ``periods``, ``control_rate_hz`` and ``seed`` default to :class:`imupipe.simulation.SimulationOptions`'s,
+    ``mass_mismatch`` to :func:`imupipe.simulation.simulate_perturbed`'s; ``mode`` differs on purpose (the
+    library's default is ``continuous``, the law itself; a run simulates an exoskeleton's sampled loop) and
+    ``perturbation_rad`` has its one default here (the library requires it).
+    """
 
     periods: int = Field(
-        default=10,
+        default=_SIM.periods,
         ge=1,
         description="[-] Periods simulated (or horizons, for a finite motion).",
         examples=[10],
@@ -344,7 +363,7 @@ class SimulationConfig(_Section):
         examples=[0.02],
     )
     mass_mismatch: float = Field(
-        default=0.0,
+        default=signature_default(simulate_perturbed, "mass_mismatch"),
         ge=-0.9,
         le=0.9,
         description="[-] Relative error of every segment mass in the simulated plant; 0: exact model.",
@@ -357,13 +376,13 @@ class SimulationConfig(_Section):
         examples=["sampled"],
     )
     control_rate_hz: float = Field(
-        default=1000.0,
+        default=_SIM.control_rate_hz,
         gt=0,
         description="[Hz] Controller sampling rate of the simulated loop.",
         examples=[1000.0],
     )
     seed: int = Field(
-        default=0,
+        default=_SIM.seed,
         ge=0,
         description="[-] Seed of the random perturbation and sensor noise (0 is a seed like any other).",
         examples=[0],
@@ -449,4 +468,6 @@ class Config(_Section):
         examples=[{}],
     )
     viz: VizConfig = Field(default=VizConfig(), description="[-] rerun recording.", examples=[{}])
-    report: ReportConfig = Field(default=ReportConfig(), description="[-] Report.", examples=[{}])
+    report: ReportConfig = Field(
+        default=ReportConfig(), description="[-] The report (report.md).", examples=[{}]
+    )

@@ -11,6 +11,7 @@ from imupipe.config import Config
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.artifacts import MotionArtifact
 from imupipe.pipeline.base import Stage, StageResult
+from imupipe.pipeline.params import generator_params
 from imupipe.report.summaries import MotionSummary
 
 if TYPE_CHECKING:
@@ -41,7 +42,7 @@ def phase_params(cfg: Config) -> PhaseParams:
 def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
     """Detect the phases, choose the generator, write phases.json and generator.json."""
     from imupipe.errors import MotionGeneratorError
-    from imupipe.motion.generator import GeneratorParams, choose_generator
+    from imupipe.motion.generator import choose_generator
     from imupipe.motion.phases import detect_phases
 
     m = cfg.motion
@@ -52,7 +53,7 @@ def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
         raise MotionGeneratorError(
             f"no transition phase (stand-to-sit or sit-to-stand) in the record: {phases.reason} (see {PHASES})"
         )
-    gen_params = GeneratorParams(reversal_k=m.reversal_k, min_snr=m.min_snr, degree=cfg.vhc.degree)
+    gen_params = generator_params(cfg)
     choice = choose_generator(t, q, q_std, phases.transitions, generator=m.generator, params=gen_params)
     write_json(out_dir / GENERATOR, choice.to_json())
     kinds = [p.kind for p in phases.transitions]

@@ -12,6 +12,7 @@ from imupipe.config import Config
 from imupipe.io.atomic import write_json
 from imupipe.pipeline.artifacts import MotionArtifact, VhcArtifact
 from imupipe.pipeline.base import Stage, StageResult
+from imupipe.pipeline.params import params_from
 from imupipe.report.summaries import VhcSummary
 
 if TYPE_CHECKING:
@@ -35,11 +36,7 @@ def run(inputs: VhcInputs, cfg: Config, out_dir: Path) -> StageResult:
 
     t, q, qd, _ = inputs.angles.available_series()
     choice = inputs.motion.choice
-    params = VhcParams(
-        degree=cfg.vhc.degree,
-        constrain_rest_poses=cfg.vhc.constrain_rest_poses,
-        rest_window_s=cfg.vhc.rest_window_s,
-    )
+    params = params_from(cfg.vhc, VhcParams)
     result = fit_vhc(t, q, qd, choice, params=params)
     doc = result.to_json()
     write_json(out_dir / OUTPUT, doc)

@@ -11,6 +11,7 @@ from imupipe.io.atomic import write_json
 from imupipe.pipeline import control_chain
 from imupipe.pipeline.artifacts import MotionArtifact, VhcArtifact
 from imupipe.pipeline.base import Stage, StageResult
+from imupipe.pipeline.params import select_params
 from imupipe.report.summaries import ControlSummary
 
 if TYPE_CHECKING:
@@ -41,15 +42,8 @@ def run(inputs: ControlInputs, cfg: Config, out_dir: Path) -> StageResult:
     c, model, phases = cfg.control, inputs.model, inputs.motion.choice.phases
     angles, held = model_angles(inputs.angles, model.joint_names, c.shoulder_if_unmeasured_rad)
     fitted = joint_constraint(inputs.vhc.result, model.joint_names, c.phase, held)
-    start = OrbitStart(c.theta0_rad, c.thetadot0_rad_s, c.stop_at_rest)
-    feasible = FeasibleSettings(
-        c.feasible_degree,
-        c.feasible_end_at_rest,
-        c.feasible_alpha_margin,
-        c.feasible_min_rate_rad_s,
-        c.feasible_min_rate_fraction,
-        c.feasible_max_rate_rad_s,
-    )
+    start = select_params(c, OrbitStart)
+    feasible = select_params(c, FeasibleSettings, "feasible_")
     plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase)
     vhc = fitted.constraint
     art = control_chain.synthesise(
