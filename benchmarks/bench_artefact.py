@@ -1,4 +1,4 @@
-"""Can the accelerometers see the in-plane skin-motion artefact? (issue 4's remaining 1.0 deg VHC target)
+"""Can the accelerometers see the in-plane skin-motion artefact (issue 4's remaining 1.0 deg VHC target)?
 
 The sensors' orientations measure the SENSOR, and a skin/strap rotation about the mediolateral axis is, in the
 sensor's orientation, the same as the segment's own sagittal rotation: the angle stage cannot reject it (the

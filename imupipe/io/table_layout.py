@@ -54,7 +54,7 @@ class TableSensor:
 
 @dataclass(frozen=True)
 class TableLayout:
-    """How to read a column-mapped table.
+    r"""How to read a column-mapped table.
 
     Attributes:
         sensors: The sensors and their columns.
@@ -62,7 +62,7 @@ class TableLayout:
         time_unit: ``"s"``, ``"ms"`` or ``"us"``.
         counter_column: Name of an integer sample-counter column, used when ``time_column`` is empty (the rate then
             comes from ``input.rate_hz``).
-        delimiter: Field separator (any single character, ``"\\t"`` for TAB); empty: the first of TAB, ``;``,
+        delimiter: Field separator (any single character, ``"\t"`` for TAB); empty: the first of TAB, ``;``,
             ``,``, space found on the column-names line.
         decimal: Decimal mark, ``"."`` or ``","``.
         skip_rows: Lines before the column names (a vendor's preamble); blank lines after them are skipped too.

@@ -36,7 +36,7 @@ _ARROW_THREADS = False
 
 
 def _line_bounds(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Start and end (index of the ``\\n``) of every line of ``arr`` (bytes as uint8, ending with ``\\n``)."""
+    r"""Start and end (index of the ``\n``) of every line of ``arr`` (bytes as uint8, ending with ``\n``)."""
     ends = np.flatnonzero(arr == 10)
     starts = np.empty_like(ends)
     starts[:1] = 0

@@ -133,7 +133,8 @@ def transport_axis(
     """An axis given in sensor A's frame, expressed in sensor B's frame through the static pose.
 
     Args:
-        world_from_a, world_from_b: (N,) orientations of the two sensors.
+        world_from_a: (N,) orientations of sensor A in the world.
+        world_from_b: (N,) orientations of sensor B in the world.
         ok: (N,) True where both are valid.
         window: The static reference (mean relative rotation over its valid samples).
         axis_in_a: (3,) the axis in A's frame.

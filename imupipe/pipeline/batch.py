@@ -266,6 +266,15 @@ def run_batch(
     written in every case, an interrupt included (which is then raised again).
 
     Args:
+        configs: The TOML configs, one run each (named after the file's stem).
+        out_dir: The batch folder: one result folder per run, the summary and the report.
+        jobs: Runs in flight at once (processes; >= 1).
+        scheduler: A Dask scheduler address, or ``"local"`` for a local Dask cluster; None: local processes.
+        continue_on_error: Attempt every run even after a failure.
+        overrides: ``key=value`` overrides applied to every config (``--set``).
+        force: Rerun every stage (ignore the stage cache).
+        stop_after: The last stage of every run; None: all of them.
+        argv: The command line, recorded in batch_summary.json (`argv`); None: an empty list.
         progress: A progress bar on stderr; None: only when stderr is a terminal.
 
     Raises:
