@@ -69,10 +69,12 @@ class AdmittanceParams:
 
     @property
     def K_p(self) -> float:  # noqa: N802 - the seed's symbol
+        """Motor-side velocity P gain reflected to the joint, ``k_r^2 k_p`` [N m s/rad] (seed 003's K_p)."""
         return self.k_r**2 * self.k_p
 
     @property
     def K_I(self) -> float:  # noqa: N802
+        """Motor-side velocity I gain reflected to the joint, ``k_r^2 k_i`` [N m/rad] (seed 003's K_I)."""
         return self.k_r**2 * self.k_i
 
 
@@ -136,6 +138,7 @@ class Condition:
 
     @property
     def satisfied(self) -> bool:
+        """True when the condition does not apply or holds with a non-negative margin."""
         return (not self.applies) or self.margin >= 0.0
 
 

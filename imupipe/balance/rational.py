@@ -26,10 +26,12 @@ class Rational:
 
     @staticmethod
     def const(value: float) -> Rational:
+        """The constant ``value`` as a rational function (denominator 1)."""
         return Rational(np.array([float(value)]), np.array([1.0]))
 
     @staticmethod
     def poly(*coeffs_low_to_high: float) -> Rational:
+        """The polynomial with these coefficients (lowest power first) as a rational function."""
         return Rational(_trim(np.array(coeffs_low_to_high, dtype=float)), np.array([1.0]))
 
     def __add__(self, other: Rational) -> Rational:

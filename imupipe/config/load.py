@@ -71,6 +71,7 @@ def validate(data: Mapping[str, Any], source: str) -> Config:
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
+    """Parse a TOML file; a missing, unreadable or malformed file is a :class:`ConfigError` naming it."""
     p = Path(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -110,6 +111,7 @@ def parse_override(item: str) -> tuple[tuple[str, ...], Any]:
 
 
 def apply_overrides(data: dict[str, Any], overrides: Iterable[str]) -> dict[str, Any]:
+    """A deep copy of ``data`` with each ``key.path=value`` override (a TOML literal, :func:`parse_override`) applied."""
     out = copy.deepcopy(data)
     for item in overrides:
         keys, value = parse_override(item)
@@ -169,10 +171,12 @@ def to_plain(cfg: Config) -> dict[str, Any]:
 
 
 def to_toml(cfg: Config) -> str:
+    """The resolved config as TOML text (every key, paths absolute)."""
     return tomli_w.dumps(to_plain(cfg))
 
 
 def canonical_json(obj: Any) -> str:
+    """Sorted, compact, strict JSON of ``obj``: the text the config and stage hashes are taken of."""
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
@@ -182,5 +186,6 @@ def config_hash(cfg: Config) -> str:
 
 
 def section_hash(cfg: Config, sections: Iterable[str]) -> str:
+    """sha256 (hex) of the canonical JSON of the named sections of ``cfg``: a stage's config slice key."""
     dump = cfg.model_dump(mode="json")
     return hashlib.sha256(canonical_json({s: dump[s] for s in sections}).encode()).hexdigest()

@@ -54,6 +54,7 @@ class ControlOutput:
 
     @property
     def saturated(self) -> bool:
+        """True when the torque limit clipped any component of ``u``."""
         return bool(np.any(self.u != self.u_unsaturated))
 
 
@@ -100,10 +101,12 @@ class TransverseController:
 
     @property
     def period_s(self) -> float:
+        """Period of the orbit (duration of a finite motion) [s]."""
         return self.system.period_s
 
     @property
     def actuated_joints(self) -> tuple[str, ...]:
+        """Names of the actuated joints, in the order of ``u``."""
         names = self.system.model.joint_names
         return tuple(names[i] for i in self.system.model.actuated_indices)
 

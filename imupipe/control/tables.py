@@ -43,6 +43,7 @@ class OrbitTable:
 
     @property
     def period_s(self) -> float:
+        """Time span of the table [s]: the orbit's period or the finite motion's duration."""
         return float(self.t_s[-1] - self.t_s[0])
 
     def segment_projections(self, theta: float, thetadot: float) -> tuple[np.ndarray, np.ndarray]:
@@ -122,6 +123,7 @@ class ChebyshevSeries:
 
     @staticmethod
     def from_numpy(series: cheb.Chebyshev) -> ChebyshevSeries:
+        """The series of a numpy Chebyshev object (its coefficients and its domain map)."""
         off, scl = series.mapparms()
         return ChebyshevSeries(np.asarray(series.coef, float), float(off), float(scl))
 

@@ -97,6 +97,7 @@ class ChainParams:
 
     @property
     def joint_names(self) -> tuple[str, ...]:
+        """Joint names from the base link to the tip."""
         return tuple(link.joint_name for link in self.links)
 
 

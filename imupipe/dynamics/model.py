@@ -64,6 +64,7 @@ class PlanarModel:
     # The structure is fixed once built: read once (the dynamics terms ask for it at every evaluation).
     @cached_property
     def joint_names(self) -> tuple[str, ...]:
+        """Joint names in the order of ``q`` (the Pinocchio model's, universe excluded)."""
         return tuple(self.pin_model.names[1:])
 
     @property
@@ -73,10 +74,12 @@ class PlanarModel:
 
     @cached_property
     def passive_index(self) -> int:
+        """Index of the unactuated joint in ``q``."""
         return self.joint_names.index(self.passive_joint)
 
     @property
     def actuated_indices(self) -> tuple[int, ...]:
+        """Indices of the actuated joints in ``q`` (every joint but the passive one), the order of ``u``."""
         return tuple(i for i in range(self.n) if i != self.passive_index)
 
     @property
@@ -90,6 +93,11 @@ class PlanarModel:
         return np.eye(self.n)[[self.passive_index], :]
 
     def index(self, joint: str) -> int:
+        """Index of ``joint`` in ``q``.
+
+        Raises:
+            ModelError: ``joint`` is not a joint of the model (the message lists them).
+        """
         if joint not in self.joint_names:
             raise ModelError(f"{joint!r} is not a joint of the model; joints: {', '.join(self.joint_names)}")
         return self.joint_names.index(joint)
@@ -101,6 +109,7 @@ class PlanarModel:
         return _from_upper(m)
 
     def M_inverse(self, q: np.ndarray) -> np.ndarray:
+        """M(q)^-1, the inverse mass matrix (n, n) (Pinocchio's ``computeMinverse``, its upper triangle mirrored)."""
         m = np.array(pin.computeMinverse(self.pin_model, self._data, np.asarray(q, float)))
         return _from_upper(m)
 
@@ -165,9 +174,11 @@ class PlanarModel:
         return np.array(out[0]), np.array(out[1]), _from_upper(m)
 
     def potential_energy(self, q: np.ndarray) -> float:
+        """Potential energy at ``q`` [J] (gravity along -z of the world)."""
         return float(pin.computePotentialEnergy(self.pin_model, self._data, np.asarray(q, float)))
 
     def kinetic_energy(self, q: np.ndarray, qd: np.ndarray) -> float:
+        """Kinetic energy ``qd^T M(q) qd / 2`` [J]."""
         return float(0.5 * np.asarray(qd) @ self.M(q) @ np.asarray(qd))
 
     def com_in_world_m(self, q: np.ndarray) -> np.ndarray:

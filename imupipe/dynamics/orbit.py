@@ -58,10 +58,12 @@ class Orbit:
 
     @property
     def theta0(self) -> float:
+        """theta at the start of the orbit [rad]."""
         return float(self.theta[0])
 
     @property
     def thetadot0(self) -> float:
+        """theta rate at the start of the orbit [rad/s]."""
         return float(self.thetadot[0])
 
     def wrap(self, t: float) -> float:

@@ -312,13 +312,16 @@ class ReducedDynamics:
         return out
 
     def alpha(self, theta: float) -> float:
+        """alpha(theta) of the reduced dynamics ``alpha thetadd + beta thetad^2 + gamma = 0`` (eq. 4.38)."""
         q = self.vhc.phi(theta)
         return float(self.model.M(q)[self.model.passive_index] @ self.vhc.phi(theta, 1))
 
     def beta(self, theta: float) -> float:
+        """beta(theta) of the reduced dynamics (eq. 4.38)."""
         return self.coefficients(theta)[1]
 
     def gamma(self, theta: float) -> float:
+        """gamma(theta) of the reduced dynamics (eq. 4.38)."""
         return self.coefficients(theta)[2]
 
     def thetaddot(self, theta: float, thetadot: float) -> float:

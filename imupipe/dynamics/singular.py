@@ -51,6 +51,7 @@ class SingularPoint:
         return float(np.sqrt(self.passing_thetadot_sq)) if self.passable else None
 
     def to_json(self) -> dict[str, float | bool | None]:
+        """The point as a JSON object (theta [rad] and its diagnostics)."""
         return {
             "theta": self.theta,
             "beta": self.beta,

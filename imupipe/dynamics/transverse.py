@@ -68,14 +68,17 @@ class TransverseSystem:
 
     @property
     def n_states(self) -> int:
+        """Dimension 2n - 1 of the transverse state ``x_perp = [I, y, ydot]``."""
         return 2 * self.model.n - 1
 
     @property
     def n_inputs(self) -> int:
+        """Number of inputs n - 1 (the actuated joints)."""
         return self.model.n - 1
 
     @property
     def period_s(self) -> float:
+        """Period of the orbit (duration of a finite motion) [s]."""
         return self.orbit.period_s
 
     # ----- linearisation -----------------------------------------------------------------------------------
@@ -188,9 +191,11 @@ class TransverseSystem:
         return (lambda ts: self.matrices_batch(ts)[0]), (lambda ts: self.matrices_batch(ts)[1])
 
     def A(self, t: float) -> np.ndarray:
+        """A(t) of the transverse linearisation ``x_perp' = A(t) x_perp + B(t) v`` (seed 004 eq. 4.55)."""
         return self.matrices(t)[0]
 
     def B(self, t: float) -> np.ndarray:
+        """B(t) of the transverse linearisation (seed 004 eq. 4.55)."""
         return self.matrices(t)[1]
 
     def sample(self, t_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -68,6 +68,7 @@ class MvnxData:
 
     @property
     def n_frames(self) -> int:
+        """Number of frames."""
         return int(self.time_ms.shape[0])
 
     def labels_for(self, tag: str) -> tuple[str, ...]:

@@ -93,6 +93,7 @@ class MotTable:
     data: np.ndarray
 
     def column(self, label: str) -> np.ndarray:
+        """The column named ``label`` (N,)."""
         return self.data[:, self.labels.index(label)]
 
 

@@ -87,6 +87,7 @@ class SensorRecord:
 
     @property
     def n_rows(self) -> int:
+        """Number of rows read."""
         return int(self.counter.shape[0])
 
     @property

@@ -96,6 +96,7 @@ class SyncedTrial:
 
     @property
     def n_samples(self) -> int:
+        """Number of samples of the common time base."""
         return int(self.counter.shape[0])
 
     def sensor_of_segment(self, segment: str) -> str | None:

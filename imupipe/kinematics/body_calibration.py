@@ -111,6 +111,7 @@ class BodyInputs:
 
     @property
     def shared(self) -> set[str]:
+        """Segments whose sensors share one heading (9-axis fusion): all of them unless given."""
         return set(self.rot) if self.shared_heading_segments is None else set(self.shared_heading_segments)
 
     def ml_in_world(self, seg: str, axis_in_sensor: np.ndarray) -> np.ndarray:
@@ -120,6 +121,7 @@ class BodyInputs:
         return out
 
     def transitions(self) -> tuple[tuple[str, int, int], ...]:
+        """The posture's turns ``(kind, start_index, end_index)``; none without a posture."""
         return self.posture.transitions() if self.posture is not None else ()
 
 

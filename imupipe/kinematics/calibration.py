@@ -83,6 +83,7 @@ class SensorCalibration:
 
     @property
     def sensor_from_segment(self) -> Rotation:
+        """The sensor-to-segment rotation as a scipy Rotation (from the stored wxyz quaternion)."""
         return Rotation.from_quat(
             np.r_[self.sensor_from_segment_quat_wxyz[1:], self.sensor_from_segment_quat_wxyz[0]]
         )

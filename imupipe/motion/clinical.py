@@ -39,13 +39,16 @@ class Repetition:
 
     @property
     def rise_duration_s(self) -> float:
+        """Rise duration, trunk flexion start to full extension [s]; NaN without a rise."""
         return self.rise.full_extension_s - self.rise.trunk_flexion_start_s if self.rise else math.nan
 
     @property
     def sit_duration_s(self) -> float:
+        """Sit duration, descent start to seat-on [s]; NaN without a sit."""
         return self.sit.seat_on_s - self.sit.descent_start_s if self.sit else math.nan
 
     def to_json(self) -> dict[str, Any]:
+        """The repetition as in ``phases.json`` (times [s], NaN as null)."""
         out: dict[str, Any] = {"index": self.index}
         for name in RISE_FIELDS:
             out[name] = _num(getattr(self.rise, name)) if self.rise else None

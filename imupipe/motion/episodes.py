@@ -48,6 +48,7 @@ class Episode:
 
     @property
     def has_dwell(self) -> bool:
+        """True when the episode holds the legs still long enough (a seat's dwell)."""
         return self.dwell[0] >= 0
 
 

@@ -68,6 +68,7 @@ class CandidateScore:
     monotonic: bool
 
     def to_json(self) -> dict[str, Any]:
+        """The score as in ``generator.json`` (ranges [rad], the reversals that are motion, not noise)."""
         motion = [s.to_json() for s in self.spans if not s.is_noise]
         return {
             "name": self.name,
@@ -114,6 +115,7 @@ class GeneratorChoice:
     weights: dict[str, float] = field(default_factory=dict)
 
     def to_json(self) -> dict[str, Any]:
+        """``generator.json``: the generator, its weights, the candidates' scores and each phase's theta."""
         return {
             "generator": self.name,
             "generator_weights": dict(self.weights),

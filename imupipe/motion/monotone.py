@@ -54,6 +54,7 @@ class ReversalSpan:
     is_noise: bool
 
     def to_json(self) -> dict[str, float | bool | str]:
+        """The span as a JSON object (times [s], size [rad], noise or motion)."""
         return {
             "start_s": self.start_s,
             "end_s": self.end_s,

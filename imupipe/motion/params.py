@@ -81,8 +81,10 @@ class PhaseParams:
 
     @property
     def shank_length_m(self) -> float:
+        """Shank length from the body height, Winter's fraction [m]."""
         return SHANK_FRACTION_OF_HEIGHT * self.height_m
 
     @property
     def thigh_length_m(self) -> float:
+        """Thigh length from the body height, Winter's fraction [m]."""
         return THIGH_FRACTION_OF_HEIGHT * self.height_m

@@ -59,9 +59,11 @@ class Phase:
 
     @property
     def is_transition(self) -> bool:
+        """True for a stand-to-sit or sit-to-stand phase."""
         return self.kind in TRANSITION_KINDS
 
     def to_json(self) -> dict[str, Any]:
+        """The phase as in ``phases.json`` (indices, times [s], events)."""
         return {
             "kind": self.kind,
             "start_s": self.start_s,
@@ -97,9 +99,11 @@ class PhasesResult:
 
     @property
     def transitions(self) -> tuple[Phase, ...]:
+        """The transition phases, in time order."""
         return tuple(p for p in self.phases if p.is_transition)
 
     def of_kind(self, kind: str) -> tuple[Phase, ...]:
+        """The phases of one kind, in time order."""
         return tuple(p for p in self.phases if p.kind == kind)
 
     def to_json(self) -> dict[str, Any]:

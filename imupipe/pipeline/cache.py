@@ -30,6 +30,7 @@ MANIFEST = "manifest.json"
 def stage_key(
     name: str, version: int, slice_: dict[str, Any], upstream: dict[str, str], inputs: dict[str, str]
 ) -> str:
+    """sha256 (hex) of a stage's identity: name, version, config slice, upstream keys and input hashes."""
     doc = {
         "stage": name,
         "version": version,
@@ -72,6 +73,7 @@ class StageCache:
 
     @classmethod
     def open(cls, out_dir: Path) -> StageCache:
+        """The cache of the result folder ``out_dir`` (empty when its manifest is missing or unreadable)."""
         path = out_dir / CACHE_DIR / MANIFEST
         try:
             entries = json.loads(path.read_text(encoding="utf-8"))
@@ -95,6 +97,7 @@ class StageCache:
         return self.out_dir / CACHE_DIR / f"{name}.pkl"
 
     def lookup(self, name: str, key: str) -> StageResult | None:
+        """The cached result of stage ``name`` under ``key``; None when missing, stale or damaged."""
         entry = self.entries.get(name)
         if entry is None or entry["key"] != key or not entry["pickled"]:
             return None
@@ -115,6 +118,7 @@ class StageCache:
         return StageResult(artifact=artifact, summary=summary, outputs=tuple(entry["outputs"]))
 
     def store(self, name: str, key: str, result: StageResult) -> None:
+        """Cache ``result`` of stage ``name`` under ``key`` (the files are checked by shape and sha256 on lookup)."""
         # the artifact, then the typed summary (its key order shapes the report; JSON would sort it): ``pickle.load``
         # of the file is the artifact alone. Streamed to the file through a hash: no second in-memory copy of an
         # hour-long artifact
@@ -137,6 +141,7 @@ class StageCache:
         }
 
     def forget(self, name: str) -> None:
+        """Drop the entry of stage ``name`` (its result is no longer valid)."""
         self.entries.pop(name, None)
 
     def discard(self, name: str, also: tuple[str, ...] = ()) -> list[str]:
@@ -149,6 +154,7 @@ class StageCache:
         return removed
 
     def save(self) -> None:
+        """Write the cache manifest."""
         write_json(self.out_dir / CACHE_DIR / MANIFEST, self.entries, durable=False)
 
 

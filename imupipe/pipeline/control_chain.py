@@ -110,6 +110,7 @@ def synthesise(
 
 
 def headline(doc: Mapping[str, Any]) -> dict[str, Any]:
+    """The control summary's headline: generator, kind, period [s], Riccati residual, largest multiplier."""
     mags = [abs(complex(*m)) for m in doc.get("closed_loop_multipliers", [])]
     out = {
         "generator": doc["generator"],
@@ -251,6 +252,7 @@ def diverged_document(
 
 
 def log_control(rec: Any, artifact: ControlArtifact) -> None:
+    """Log the orbit, its phase portrait and the gains K(t) of a control artifact to rerun."""
     from imupipe.viz.log import log_gains, log_orbit, log_phase_portrait
 
     c = artifact.controller
@@ -266,6 +268,7 @@ def log_control(rec: Any, artifact: ControlArtifact) -> None:
 
 
 def log_simulation_result(rec: Any, result: Any) -> None:
+    """Log a closed-loop result to rerun under the joint names of its model."""
     from imupipe.viz.log import log_simulation
 
     if result is None:
@@ -277,6 +280,7 @@ def log_simulation_result(rec: Any, result: Any) -> None:
 
 
 def result_joint_names(result: Any) -> tuple[str, ...]:
+    """Joint names of a closed-loop result: the contract's joints for the four-link model, else q0, q1..."""
     from imupipe.conventions import JOINTS
 
     n = result.q.shape[1]

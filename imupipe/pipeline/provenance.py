@@ -37,6 +37,7 @@ PACKAGES = (
 
 
 def package_versions() -> dict[str, str]:
+    """Versions of imupipe, Python and the scientific packages a result depends on."""
     out = {"imupipe": __version__, "python": platform.python_version()}
     for name in PACKAGES:
         try:
@@ -47,6 +48,7 @@ def package_versions() -> dict[str, str]:
 
 
 def resolved_header() -> str:
+    """The comment block at the top of ``config.resolved.toml``."""
     return (
         "# The resolved config of this run (defaults < file < --set, paths absolute).\n"
         "# `imupipe run <this file> -o DIR` reproduces it.\n"
@@ -54,6 +56,7 @@ def resolved_header() -> str:
 
 
 def write_resolved_config(out_dir: Path, cfg: Config) -> None:
+    """Write ``config.resolved.toml`` (atomically)."""
     write_text(out_dir / RESOLVED, resolved_header() + to_toml(cfg))
 
 
@@ -64,6 +67,7 @@ def write_provenance(
     timings_s: dict[str, float],
     argv: Sequence[str] | None,
 ) -> dict[str, Any]:
+    """Write ``provenance.json``: config hash, input sha256, package versions, timings [s], argv; return it."""
     doc = {
         "config_hash": config_hash(cfg),
         "config_file": RESOLVED,

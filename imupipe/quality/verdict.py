@@ -79,6 +79,7 @@ class QualityReport:
 
     @property
     def refusals(self) -> list[Finding]:
+        """The findings that refuse the trial."""
         return [f for f in self.findings if f.refuse]
 
     def raise_if_refused(self) -> None:

@@ -18,6 +18,7 @@ def _cell(v: Any) -> str:
 
 
 def batch_table(summary: Mapping[str, Any]) -> list[str]:
+    """The Markdown table of a batch's runs (run, status, time [s], then each stage's summary keys)."""
     runs = summary.get("runs", [])
     keys: list[tuple[str, str]] = []
     for r in runs:
@@ -36,6 +37,7 @@ def batch_table(summary: Mapping[str, Any]) -> list[str]:
 
 
 def write_batch_report(out_dir: Path, summary: Mapping[str, Any]) -> None:
+    """Write ``batch_report.md`` from a batch summary (atomically)."""
     runs = summary.get("runs", [])
     ok = sum(1 for r in runs if r["status"] == "ok")
     lines = [

@@ -47,6 +47,7 @@ def read_angles_csv(path: Path) -> dict[str, np.ndarray]:
 def plot_angles(
     angles: Mapping[str, np.ndarray], phases: Sequence[Mapping[str, Any]], path: Path, dpi: int
 ) -> None:
+    """Plot the angles [deg] over time with the phases shaded; save a PNG at ``dpi``."""
     plt = _plt()
     fig, axes = plt.subplots(2, 1, figsize=(9, 5.5), sharex=True)
     t = angles["time_s"]
@@ -139,6 +140,7 @@ def _joined(parts: Sequence[np.ndarray]) -> np.ndarray:
 
 
 def plot_multipliers(control: Mapping[str, Any], path: Path, dpi: int) -> None:
+    """Plot the closed-loop Floquet multipliers against the unit circle; save a PNG at ``dpi``."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(4.2, 4.2))
     circle = np.exp(1j * np.linspace(0, 2 * np.pi, 200))
@@ -163,6 +165,7 @@ def plot_multipliers(control: Mapping[str, Any], path: Path, dpi: int) -> None:
 def plot_series(
     series: Mapping[str, np.ndarray], time_s: np.ndarray, ylabel: str, path: Path, dpi: int
 ) -> None:
+    """Plot named series over ``time_s`` [s] with ``ylabel``; save a PNG at ``dpi``."""
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 3))
     for name, v in series.items():

@@ -130,9 +130,11 @@ class ClosedLoopResult:
         return self._per_period(np.linalg.norm(self.x_perp, axis=1))
 
     def peak_torque_nm(self) -> dict[str, float]:
+        """Largest |u| per actuated joint [N m]."""
         return {j: float(np.abs(self.u[:, i]).max()) for i, j in enumerate(self.actuated_joints)}
 
     def rms_torque_nm(self) -> dict[str, float]:
+        """RMS of u per actuated joint [N m]."""
         return {j: float(np.sqrt(np.mean(self.u[:, i] ** 2))) for i, j in enumerate(self.actuated_joints)}
 
     def to_json(self) -> dict[str, object]:

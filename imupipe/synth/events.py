@@ -55,10 +55,12 @@ class RepetitionEvents:
 
     @property
     def rise_duration_s(self) -> float:
+        """Rise duration, trunk flexion start to full extension [s]."""
         return self.full_extension_s - self.trunk_flexion_start_s
 
     @property
     def sit_duration_s(self) -> float:
+        """Sit duration, descent start to seat-on [s]."""
         return self.seat_on_s - self.descent_start_s
 
 

@@ -43,6 +43,7 @@ class Body:
 
     @property
     def world_from_model(self) -> Rotation:
+        """Rotation from the model's sagittal frame to the world: the heading about z."""
         return Rotation.from_rotvec([0.0, 0.0, self.heading_rad])
 
 

@@ -137,6 +137,7 @@ class Transition:
 
     @property
     def duration_s(self) -> float:
+        """Duration of the transition [s]."""
         return self.end_s - self.start_s
 
     @property

@@ -16,6 +16,7 @@ DEFAULT_DEMO_DIR = Path(__file__).resolve().parents[2] / "datasets" / "demo"
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Regenerate the bundled dataset ``datasets/demo``; returns the exit code."""
     args = sys.argv[1:] if argv is None else argv
     out = Path(args[0]) if args else DEFAULT_DEMO_DIR
     path = synthesize(out, seed=DEMO_SEED)

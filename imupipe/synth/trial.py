@@ -90,6 +90,7 @@ class SynthTrial:
 
     @property
     def rate_hz(self) -> float:
+        """Sample rate of the trial [Hz]."""
         return self.config.rate_hz
 
     def angles_frame(self) -> pd.DataFrame:

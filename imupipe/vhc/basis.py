@@ -52,6 +52,7 @@ class SyncFunction:
 
     @property
     def degree(self) -> int:
+        """Polynomial degree of the function."""
         return int(self.legendre_coef.size - 1)
 
     @classmethod

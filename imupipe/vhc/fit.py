@@ -69,6 +69,7 @@ class ConstraintFit:
         return {k: [float(c) for c in f.monomial_coefficients()] for k, f in self.functions.items()}
 
     def evaluate(self, theta_rad: np.ndarray) -> dict[str, np.ndarray]:
+        """Phi_j(theta) of every coordinate at ``theta_rad`` [rad]."""
         return {k: f(theta_rad) for k, f in self.functions.items()}
 
     def monomial_roundoff_rad(self) -> float:
@@ -97,6 +98,7 @@ class ConstraintFit:
         return out
 
     def to_json(self) -> dict[str, Any]:
+        """The fit as in ``vhc.json`` (coefficients low to high in the unscaled theta [rad], residuals [rad])."""
         return json_ready(
             {
                 "kind": self.kind,

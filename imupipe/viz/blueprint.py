@@ -8,6 +8,7 @@ from imupipe.viz import paths
 
 
 def default_blueprint() -> Any:
+    """The default rerun blueprint: one view per stage."""
     import rerun.blueprint as rrb
 
     return rrb.Blueprint(

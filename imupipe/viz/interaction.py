@@ -75,6 +75,7 @@ def log_assist(rec: Any, track: Any) -> None:
 
 
 def log_interaction(rec: Any, art: Any) -> None:
+    """Log the interaction artifact (recorded and simulated balance, admittance, transparency) to rerun."""
     if art.recorded is not None:
         log_balance(rec, art.recorded, "recorded", paths.TIME)
     if art.simulated is not None:

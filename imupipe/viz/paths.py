@@ -51,14 +51,17 @@ def raw(sensor: str, kind: str) -> str:
 
 
 def fusion_frame(sensor: str) -> str:
+    """Entity path of a sensor's fused frame."""
     return f"{FUSION}/{sensor}"
 
 
 def fusion_orientation(sensor: str) -> str:
+    """Entity path of a sensor's fused orientation."""
     return f"{FUSION}/{sensor}/orientation"
 
 
 def fusion_std(sensor: str) -> str:
+    """Entity path of a sensor's attitude std [rad]."""
     return f"{FUSION}/{sensor}/attitude_std"
 
 
@@ -68,6 +71,7 @@ def fusion_gating(sensor: str) -> str:
 
 
 def kinematics(coord: str) -> str:
+    """Entity path of a joint or segment angle."""
     return f"{KINEMATICS}/{coord}"
 
 
@@ -77,38 +81,47 @@ def body(which: str) -> str:
 
 
 def vhc_data(coord: str) -> str:
+    """Entity path of a coordinate's recorded samples against theta."""
     return f"{VHC}/{coord}/data"
 
 
 def vhc_fit(coord: str) -> str:
+    """Entity path of a coordinate's fitted constraint Phi_j(theta)."""
     return f"{VHC}/{coord}/fit"
 
 
 def control_orbit() -> str:
+    """Entity path of the orbit in the phase plane."""
     return f"{CONTROL}/orbit"
 
 
 def control_levels() -> str:
+    """Entity path of the integral-of-motion levels."""
     return f"{CONTROL}/orbit/levels"
 
 
 def control_singular() -> str:
+    """Entity path of the singular points (alpha = 0)."""
     return f"{CONTROL}/orbit/singular"
 
 
 def control_gain(index: int) -> str:
+    """Entity path of the gain K(t) entry ``index``."""
     return f"{CONTROL}/K/{index}"
 
 
 def sim_distance() -> str:
+    """Entity path of the closed loop's distance to the orbit."""
     return f"{SIM}/distance"
 
 
 def sim_torque(joint: str) -> str:
+    """Entity path of a joint's closed-loop torque [N m]."""
     return f"{SIM}/torque/{joint}"
 
 
 def sim_body() -> str:
+    """Entity path of the simulated body."""
     return f"{SIM}/body"
 
 
@@ -121,9 +134,11 @@ def balance(motion: str, quantity: str) -> str:
 
 
 def beta_metric(metric: str) -> str:
+    """Entity path of a transparency metric over beta."""
     return f"{INTERACTION}/beta/{metric}"
 
 
 def assist(quantity: str, joint: str) -> str:
+    """Entity path of an assist quantity (``dq``, ``corrective``, ``wearer``) of a joint."""
     assert quantity in ("dq", "corrective", "wearer"), quantity
     return f"{INTERACTION}/assist/{quantity}/{joint}"
