@@ -76,6 +76,7 @@ def admittance_step(
     torque_h_nm: np.ndarray,
     b: np.ndarray,
     k: np.ndarray,
+    *,
     dt_s: float,
     inertia_kg_m2: float,
 ) -> tuple[np.ndarray, np.ndarray]:

@@ -106,7 +106,17 @@ def assisted_documents(
     assert seat is not None  # reps is empty without a seat
     on_seat = seat.contact[s].astype(float)
     results = {
-        b: simulate_assisted(model.pin_model, t, q, qd, qdd, wearer, replace(base, beta=b), support, on_seat)
+        b: simulate_assisted(
+            model.pin_model,
+            t,
+            q,
+            qd,
+            qdd,
+            wearer=wearer,
+            params=replace(base, beta=b),
+            support=support,
+            seated=on_seat,
+        )
         for b in sorted({*tc.betas, 1.0})
     }
     rows = tuple(

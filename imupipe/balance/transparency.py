@@ -125,6 +125,7 @@ def simulate_assisted(
     q_des: np.ndarray,
     qd_des: np.ndarray,
     qdd_des: np.ndarray,
+    *,
     wearer: WearerModel,
     params: AssistedSimParams,
     support: SupportGeometry | None = None,
@@ -160,7 +161,9 @@ def simulate_assisted(
     for k in range(len(t)):
         excess = tau_h[k] - params.nominal_share * tau_id[k]
         b, kk = variable_gains(excess, tau_id[k], vd_[k], params.assist)
-        dq, ddq = admittance_step(dq, ddq, excess, b, kk, params.dt_s, params.assist.inertia_kg_m2)
+        dq, ddq = admittance_step(
+            dq, ddq, excess, b, kk, dt_s=params.dt_s, inertia_kg_m2=params.assist.inertia_kg_m2
+        )
         v_ref = mixed_reference(vd_[k], vd_[k] + ddq, eye, np.zeros((n, n)), eye, params.beta)
         q_ref = q_ref + params.dt_s * v_ref
         if w > 0:
@@ -221,6 +224,7 @@ def beta_sweep(
     q_des: np.ndarray,
     qd_des: np.ndarray,
     qdd_des: np.ndarray,
+    *,
     wearer: WearerModel,
     params: AssistedSimParams,
     betas: tuple[float, ...] = (0.0, 0.25, 0.5, 0.75, 1.0),
@@ -231,7 +235,15 @@ def beta_sweep(
     rows = []
     for beta in betas:
         r = simulate_assisted(
-            pin_model, time_s, q_des, qd_des, qdd_des, wearer, replace(params, beta=beta), support, seated
+            pin_model,
+            time_s,
+            q_des,
+            qd_des,
+            qdd_des,
+            wearer=wearer,
+            params=replace(params, beta=beta),
+            support=support,
+            seated=seated,
         )
         rows.append(sweep_row(beta, r))
     return rows

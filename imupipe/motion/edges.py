@@ -37,7 +37,7 @@ def crossing(t: np.ndarray, x: np.ndarray, a: int, b: int, level: float, upward:
 
 
 def onset_before(
-    u: np.ndarray, labels: np.ndarray, floor: int, anchor: int, threshold: float, noise: float, reach: int
+    u: np.ndarray, labels: np.ndarray, *, floor: int, anchor: int, threshold: float, noise: float, reach: int
 ) -> int:
     """The start of the movement under way at sample ``anchor`` in ``u`` (a speed >= 0).
 

@@ -290,7 +290,9 @@ def rise_events(ctx: Context, core: Core, floor: int, limit: int) -> RiseEvents:
     u = moving_average(u, width)
     threshold = max(p.low_k * noise, p.low_floor_rad_s)
     reach = int(round(p.max_onset_shift_s / float(np.median(np.diff(t)))))
-    i_on = onset_before(u, sig.labels, floor, anchor, threshold, 2.0 * noise, reach)
+    i_on = onset_before(
+        u, sig.labels, floor=floor, anchor=anchor, threshold=threshold, noise=2.0 * noise, reach=reach
+    )
     before = sig.labels[max(floor, i_on - reach) : i_on]
     rest = np.flatnonzero(before == REST)
     if rest.size:  # a rest just before: the motion's refined edge is the first movement of any coordinate

@@ -196,7 +196,13 @@ def simulate(
         if not allow_divergence:
             raise
         doc = diverged_document(
-            err, controller.period_s, periods, perturbation_rad, mass_mismatch, seed, mode
+            err,
+            period_s=controller.period_s,
+            periods=periods,
+            perturbation_rad=perturbation_rad,
+            mass_mismatch=mass_mismatch,
+            seed=seed,
+            mode=mode,
         )
         doc.update(closed_loop_verdict(doc, perturbation_rad))
         return err.partial, _with_validity(doc, artifact.doc)
@@ -217,6 +223,7 @@ def _with_validity(doc: dict[str, Any], control_doc: Mapping[str, Any]) -> dict[
 
 def diverged_document(
     err: Any,
+    *,
     period_s: float,
     periods: int,
     perturbation_rad: float,

@@ -132,5 +132,5 @@ def test_admittance_step_converges_to_static_deflection(inertia):
     dq, dqd = np.zeros(1), np.zeros(1)
     b, k, torque = np.array([5.0]), np.array([50.0]), np.array([2.0])
     for _ in range(20000):
-        dq, dqd = admittance_step(dq, dqd, torque, b, k, 1e-3, inertia)
+        dq, dqd = admittance_step(dq, dqd, torque, b, k, dt_s=1e-3, inertia_kg_m2=inertia)
     np.testing.assert_allclose(dq, torque / k, rtol=1e-6)

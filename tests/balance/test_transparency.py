@@ -61,8 +61,8 @@ def test_tutoring_tracks_and_transparency_trades_tracking_for_compliance():
         q,
         qd,
         qdd,
-        wearer,
-        AssistedSimParams(dt_s=0.002),
+        wearer=wearer,
+        params=AssistedSimParams(dt_s=0.002),
         betas=(0.0, 1.0),
         support=SupportGeometry(),
     )
@@ -85,8 +85,8 @@ def test_pushed_simulation_that_falls_is_flagged():
         lean,
         qd + np.array([0.25, 0.0]),
         qdd,
-        WearerModel(share=0.0, noise_nm=0.0),
-        AssistedSimParams(beta=0.0),
+        wearer=WearerModel(share=0.0, noise_nm=0.0),
+        params=AssistedSimParams(beta=0.0),
         support=SupportGeometry(),
     )
     assert r.zmp_margin_min_m < 0
@@ -99,7 +99,9 @@ def test_inertia_scaled_inner_loop_and_its_corrective_torque():
     data = model.createData()
     t, q, qd, qdd = _plan()
     p = AssistedSimParams(bandwidth_rad_s=20.0, dt_s=0.002, nominal_share=0.3)
-    r = simulate_assisted(model, t, q, qd, qdd, WearerModel(share=0.5, delay_s=0.0, noise_nm=0.0), p)
+    r = simulate_assisted(
+        model, t, q, qd, qdd, wearer=WearerModel(share=0.5, delay_s=0.0, noise_nm=0.0), params=p
+    )
     tid = np.array(
         [
             pin.rnea(
