@@ -156,18 +156,22 @@ class FeasibleVhcProblem:
     # ----- derived --------------------------------------------------------------------------------------------
     @property
     def fitted_degree(self) -> int:
+        """Polynomial degree of the fitted constraint."""
         return int(self.fitted.coefficients.shape[1] - 1)
 
     @property
     def result_degree(self) -> int:
+        """Polynomial degree of the result: ``degree``, else the fitted degree + 2."""
         return int(self.degree) if self.degree is not None else self.fitted_degree + 2
 
     @property
     def bounds(self) -> tuple[float, float]:
+        """The theta range ``(low, high)`` [rad], whatever the direction."""
         return float(min(self.theta_start, self.theta_end)), float(max(self.theta_start, self.theta_end))
 
     @property
     def direction(self) -> float:
+        """+1 when theta increases from ``theta_start`` to ``theta_end``, else -1."""
         return 1.0 if self.theta_end > self.theta_start else -1.0
 
     def grid(self) -> np.ndarray:

@@ -80,6 +80,7 @@ class Attempt:
     time_s: float
 
     def describe(self) -> str:
+        """One line: the sign of alpha tried, ipopt's status and iterations, the objective [deg^2] or the worst violations."""
         side = "alpha > 0" if self.sign > 0 else "alpha < 0"
         if self.success:
             return f"{side}: ipopt {self.status} after {self.iterations} iterations, objective {self.objective:.4g} deg^2"

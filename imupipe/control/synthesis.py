@@ -43,6 +43,7 @@ class ControllerProblem:
 
     @property
     def kind(self) -> str:
+        """``"periodic"`` (a closed orbit, periodic Riccati) or ``"finite_horizon"`` (a finite motion)."""
         return "periodic" if self.system.orbit.kind == "periodic" else "finite_horizon"
 
 

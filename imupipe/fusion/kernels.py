@@ -70,6 +70,7 @@ def quat_log(w, x, y, z):  # type: ignore[no-untyped-def]
 
 @njit(cache=True)
 def quat_normalise(w, x, y, z):  # type: ignore[no-untyped-def]
+    """The quaternion ``(w, x, y, z)`` scaled to unit norm."""
     n = 1.0 / math.sqrt(w * w + x * x + y * y + z * z)
     return (w * n, x * n, y * n, z * n)
 

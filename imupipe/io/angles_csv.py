@@ -16,13 +16,20 @@ class AngleSeries(Protocol):
     """What the writers read of :class:`imupipe.kinematics.AnglesResult` (io sits below kinematics)."""
 
     @property
-    def time_s(self) -> np.ndarray: ...  # (N,) [s]
+    def time_s(self) -> np.ndarray:
+        """Sample times (N,) [s]."""
+
     @property
-    def q(self) -> Mapping[str, np.ndarray]: ...  # name -> (N,) [rad], over ANGLE_NAMES
+    def q(self) -> Mapping[str, np.ndarray]:
+        """Angles by name, each (N,) [rad], over ``ANGLE_NAMES``."""
+
     @property
-    def qd(self) -> Mapping[str, np.ndarray]: ...  # [rad/s]
+    def qd(self) -> Mapping[str, np.ndarray]:
+        """Angular rates by name [rad/s]."""
+
     @property
-    def qdd(self) -> Mapping[str, np.ndarray]: ...  # [rad/s^2]
+    def qdd(self) -> Mapping[str, np.ndarray]:
+        """Angular accelerations by name [rad/s^2]."""
 
 
 #: The contract's columns of ``angles.csv``, in order.

@@ -26,13 +26,16 @@ class PhaseLike(Protocol):
     """Anything with a phase kind and inclusive sample indices (e.g. :class:`imupipe.motion.phases.Phase`)."""
 
     @property
-    def kind(self) -> str: ...
+    def kind(self) -> str:
+        """The phase kind (``"sit_to_stand"``, ``"stand_to_sit"``...)."""
 
     @property
-    def start_index(self) -> int: ...
+    def start_index(self) -> int:
+        """First sample of the phase."""
 
     @property
-    def end_index(self) -> int: ...
+    def end_index(self) -> int:
+        """Last sample of the phase (inclusive)."""
 
 
 @dataclass(frozen=True)

@@ -60,12 +60,14 @@ class PostureLevels:
 
     @property
     def span_rad(self) -> float:
+        """Seated level minus standing level [rad]."""
         return self.seated_rad - self.standing_rad
 
     held: bool = True
 
     @property
     def ok(self) -> bool:
+        """True when the levels were held and lie at least ``min_span_rad`` apart."""
         return bool(self.held and np.isfinite(self.span_rad) and self.span_rad >= self.min_span_rad)
 
 
@@ -92,9 +94,11 @@ class PostureSignal:
 
     @property
     def ok(self) -> bool:
+        """True when the signal was built (no reason against it)."""
         return not self.reason
 
     def to_json(self) -> dict[str, object]:
+        """The signal as in ``phases.json``: its coordinates, their standing and seated levels [rad], the reason."""
         return {
             "coordinates": list(self.coordinates),
             "levels_rad": {
