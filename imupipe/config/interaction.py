@@ -11,8 +11,10 @@ from __future__ import annotations
 from pydantic import Field, field_validator, model_validator
 
 from imupipe.balance.admittance import AdmittanceParams
+from imupipe.balance.assist import AssistParams
+from imupipe.balance.transparency import AssistedSimParams, WearerModel, beta_sweep
 from imupipe.balance.zmp import SupportGeometry
-from imupipe.config._base import _Section
+from imupipe.config._base import _Section, signature_default
 
 
 class BalanceConfig(_Section):
@@ -125,19 +127,19 @@ class WearerConfig(_Section):
         examples=[0.4],
     )
     delay_s: float = Field(
-        default=0.1,
+        default=WearerModel.delay_s,
         ge=0,
         description="[s] Neuromuscular delay of the wearer's torque; 0: none.",
         examples=[0.1],
     )
     noise_nm: float = Field(
-        default=1.0,
+        default=WearerModel.noise_nm,
         ge=0,
         description="[N m] Std of white noise on the wearer's torque; 0: none.",
         examples=[1.0],
     )
     seed: int = Field(
-        default=0,
+        default=WearerModel.seed,
         ge=0,
         description="[-] Seed of the torque noise (0 is a seed like any other).",
         examples=[0],
@@ -159,21 +161,38 @@ class AssistConfig(_Section):
     )  # type: ignore[assignment]
     stiffness_neg_nm: float = _p(500.0, "[N m/rad] K_n0, stiffness when pushing against it; 0: none.", 500.0)  # type: ignore[assignment]
     alpha_pos: float = _p(
-        10.0, "[N m s/rad] alpha_p, damping added per unit torque share; 0: constant.", 10.0, ge0=False
+        AssistParams.alpha_pos,
+        "[N m s/rad] alpha_p, damping added per unit torque share; 0: constant.",
+        10.0,
+        ge0=False,
     )  # type: ignore[assignment]
     alpha_neg: float = _p(
-        10.0, "[N m s/rad] alpha_n, damping removed per unit torque share; 0: constant.", 10.0, ge0=False
+        AssistParams.alpha_neg,
+        "[N m s/rad] alpha_n, damping removed per unit torque share; 0: constant.",
+        10.0,
+        ge0=False,
     )  # type: ignore[assignment]
     beta_pos: float = _p(
-        100.0, "[N m/rad] beta_p, stiffness added per unit torque share; 0: constant.", 100.0, ge0=False
+        AssistParams.beta_pos,
+        "[N m/rad] beta_p, stiffness added per unit torque share; 0: constant.",
+        100.0,
+        ge0=False,
     )  # type: ignore[assignment]
     beta_neg: float = _p(
-        100.0, "[N m/rad] beta_n, stiffness removed per unit torque share; 0: constant.", 100.0, ge0=False
+        AssistParams.beta_neg,
+        "[N m/rad] beta_n, stiffness removed per unit torque share; 0: constant.",
+        100.0,
+        ge0=False,
     )  # type: ignore[assignment]
     min_damping_nms: float = Field(
-        default=1.0, gt=0, description="[N m s/rad] Floor of the variable damping.", examples=[1.0]
+        default=AssistParams.min_damping_nms,
+        gt=0,
+        description="[N m s/rad] Floor of the variable damping.",
+        examples=[1.0],
     )
-    min_stiffness_nm: float = _p(1.0, "[N m/rad] Floor of the variable stiffness; 0: may vanish.", 1.0)  # type: ignore[assignment]
+    min_stiffness_nm: float = _p(
+        AssistParams.min_stiffness_nm, "[N m/rad] Floor of the variable stiffness; 0: may vanish.", 1.0
+    )  # type: ignore[assignment]
     max_share: float = Field(
         default=2.0,
         gt=0,
@@ -193,7 +212,7 @@ class TransparencyConfig(_Section):
         examples=[True],
     )
     betas: list[float] = Field(
-        default=[0.0, 0.25, 0.5, 0.75, 1.0],
+        default=list(signature_default(beta_sweep, "betas")),
         min_length=1,
         max_length=21,
         description="[-] Transparency values of the sweep, each in [0, 1] (0: tutoring, 1: transparent).",
@@ -206,10 +225,13 @@ class TransparencyConfig(_Section):
         examples=[20.0],
     )
     damping_ratio: float = Field(
-        default=1.0, gt=0, description="[-] Inner-loop damping ratio zeta.", examples=[1.0]
+        default=AssistedSimParams.damping_ratio,
+        gt=0,
+        description="[-] Inner-loop damping ratio zeta.",
+        examples=[1.0],
     )
     nominal_share: float = Field(
-        default=0.3,
+        default=AssistedSimParams.nominal_share,
         ge=0,
         le=1,
         description="[-] Share of the inverse-dynamics torque the "

@@ -141,6 +141,8 @@ def _library_defaults() -> dict[str, dict[str, object]]:
     import inspect
 
     from imupipe.balance.admittance import AdmittanceParams
+    from imupipe.balance.assist import AssistParams
+    from imupipe.balance.transparency import AssistedSimParams, WearerModel, beta_sweep
     from imupipe.balance.zmp import SupportGeometry
     from imupipe.control.synthesis import build_controller_problem
     from imupipe.fusion.params import FusionParams
@@ -171,6 +173,9 @@ def _library_defaults() -> dict[str, dict[str, object]]:
         "vhc": of(VhcParams),
         "balance": of(SupportGeometry),
         "admittance": of(AdmittanceParams),
+        "wearer": of(WearerModel),
+        "assist": of(AssistParams),
+        "transparency": {**of(AssistedSimParams), **keyword(beta_sweep, betas="betas")},
         "control": keyword(
             build_controller_problem,
             n_grid="table_points",
@@ -184,9 +189,22 @@ def _library_defaults() -> dict[str, dict[str, object]]:
     }
 
 
-#: Config fields whose library counterpart has another default on purpose (the reason in the field's
-#: description): the run simulates an exoskeleton's sampled loop, the library the law itself.
-DIFFERENT_ON_PURPOSE = {"simulation.mode": ("sampled", "continuous")}
+#: Config fields whose library counterpart has another default, (config, library). On purpose: the run simulates
+#: an exoskeleton's sampled loop, the library the law itself. Still declared twice (issue 16, after l16c): the
+#: run's wearer, assist gains and transparency inner loop were tuned for the human model, the library's are
+#: generic; one source for them changes either the demo's interaction files or the library's behaviour.
+DIFFERENT_ON_PURPOSE = {
+    "simulation.mode": ("sampled", "continuous"),
+    "wearer.share": (0.4, 0.3),
+    "assist.inertia_kg_m2": (5.0, 0.0),
+    "assist.damping_pos_nms": (100.0, 20.0),
+    "assist.damping_neg_nms": (100.0, 20.0),
+    "assist.stiffness_pos_nm": (500.0, 200.0),
+    "assist.stiffness_neg_nm": (500.0, 200.0),
+    "assist.max_share": (2.0, float("inf")),
+    "transparency.bandwidth_rad_s": (20.0, 0.0),
+    "transparency.dt_s": (0.004, 0.002),
+}
 
 
 def test_every_field_has_a_default_a_unit_and_a_meaning() -> None:
