@@ -44,7 +44,7 @@ def read_opensense_settings(path: str | os.PathLike[str]) -> OpenSenseSettings:
     """Read the trial prefix and the sensor mapping of an OpenSense ``XsensDataReaderSettings`` XML file.
 
     Raises:
-        InputFormatError: Not XML, no ``<ExperimentalSensor>``, a sensor name that is not ``_<8 hex digits>``, a
+        InputFormatError: Not XML (or an encoding it cannot be decoded with), no ``<ExperimentalSensor>``, a sensor name that is not ``_<8 hex digits>``, a
             missing ``<name_in_model>``, a device ID listed twice or two devices with one ``name_in_model``.
     """
     p = Path(path)
@@ -52,6 +52,8 @@ def read_opensense_settings(path: str | os.PathLike[str]) -> OpenSenseSettings:
         root = ET.parse(p).getroot()
     except ET.ParseError as err:
         raise InputFormatError(f"{p}: not well-formed XML ({err})") from err
+    except (LookupError, UnicodeError) as err:  # an XML declaration naming an unknown or wrong encoding
+        raise InputFormatError(f"{p}: cannot decode the XML ({err})") from err
     except OSError as err:
         raise InputFormatError(f"{p}: cannot read ({err.strerror})") from err
     prefix_elem = root.find(".//trial_prefix")

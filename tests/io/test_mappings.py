@@ -69,6 +69,20 @@ def test_errors(tmp_path, body, match):
     assert one_line(str(info.value)) and str(p) in str(info.value)
 
 
+@pytest.mark.parametrize("encoding", ["ATF-8", "utf-16"])
+def test_an_xml_declaration_with_a_wrong_encoding_is_one_line(tmp_path, encoding):
+    """Found by the reader fuzz test: an unknown encoding was a LookupError traceback; a wrong one, one line too."""
+    p = tmp_path / "m.xml"
+    p.write_bytes(
+        f'<?xml version="1.0" encoding="{encoding}"?><OpenSimDocument><XsensDataReaderSettings>'
+        '<ExperimentalSensors><ExperimentalSensor name="_00B42268"><name_in_model>a</name_in_model>'
+        "</ExperimentalSensor></ExperimentalSensors></XsensDataReaderSettings></OpenSimDocument>".encode()
+    )
+    with pytest.raises(InputFormatError) as info:
+        read_opensense_mapping(p)
+    assert one_line(str(info.value)) and str(p) in str(info.value)
+
+
 def test_two_devices_with_one_name_in_model(tmp_path):
     p = tmp_path / "m.xml"
     p.write_text(
