@@ -52,14 +52,13 @@ from numpy.polynomial import Legendre, Polynomial
 from numpy.polynomial import legendre as leg
 from scipy.optimize import brentq
 
+from imupipe.constants import DEG_PER_RAD
 from imupipe.control.feasible_nlp import Attempt, solve_for_sign
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
 from imupipe.dynamics.singular import singular_points
 from imupipe.errors import ImupipeError, ModelError
-
-_DEG = 180.0 / np.pi
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,18 +156,22 @@ class FeasibleVhcProblem:
     # ----- derived --------------------------------------------------------------------------------------------
     @property
     def fitted_degree(self) -> int:
+        """Polynomial degree of the fitted constraint."""
         return int(self.fitted.coefficients.shape[1] - 1)
 
     @property
     def result_degree(self) -> int:
+        """Polynomial degree of the result: ``degree``, else the fitted degree + 2."""
         return int(self.degree) if self.degree is not None else self.fitted_degree + 2
 
     @property
     def bounds(self) -> tuple[float, float]:
+        """The theta range ``(low, high)`` [rad], whatever the direction."""
         return float(min(self.theta_start, self.theta_end)), float(max(self.theta_start, self.theta_end))
 
     @property
     def direction(self) -> float:
+        """+1 when theta increases from ``theta_start`` to ``theta_end``, else -1."""
         return 1.0 if self.theta_end > self.theta_start else -1.0
 
     def grid(self) -> np.ndarray:
@@ -370,9 +373,9 @@ def _result(problem: FeasibleVhcProblem, best: Attempt, attempts: list[Attempt])
     w = np.diag(1.0 / (2.0 * np.arange(diff.shape[1]) + 1.0))
     dense = np.linspace(lo, hi, 2001)
     names = problem.deviating_joints()
-    rms = {j: float(_DEG * np.sqrt(max(diff[r] @ w @ diff[r], 0.0))) for r, j in enumerate(names)}
+    rms = {j: float(DEG_PER_RAD * np.sqrt(max(diff[r] @ w @ diff[r], 0.0))) for r, j in enumerate(names)}
     mx = {
-        j: float(_DEG * np.max(np.abs(leg.legval((2 * dense - lo - hi) / (hi - lo), diff[r]))))
+        j: float(DEG_PER_RAD * np.max(np.abs(leg.legval((2 * dense - lo - hi) / (hi - lo), diff[r]))))
         for r, j in enumerate(names)
     }
     # Y on nodes + midpoints (the Hermite midpoint values), for the duration and the check.

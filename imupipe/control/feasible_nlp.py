@@ -11,6 +11,7 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.polynomial import legendre as leg
 
+from imupipe.constants import DEG_PER_RAD
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.reduced import VirtualConstraint
 from imupipe.dynamics.symbolic_rnea import passive_row_function
@@ -63,9 +64,6 @@ class FeasibleVhcProblem(Protocol):
     def alpha_scale(self) -> float: ...
 
 
-_DEG = 180.0 / np.pi
-
-
 @dataclass(frozen=True)
 class Attempt:
     """One ipopt solve for one sign of alpha: status, objective [deg^2], the Legendre coefficients (joints, d + 1),
@@ -82,6 +80,7 @@ class Attempt:
     time_s: float
 
     def describe(self) -> str:
+        """One line: the sign of alpha tried, ipopt's status and iterations, the objective [deg^2] or the worst violations."""
         side = "alpha > 0" if self.sign > 0 else "alpha < 0"
         if self.success:
             return f"{side}: ipopt {self.status} after {self.iterations} iterations, objective {self.objective:.4g} deg^2"
@@ -198,7 +197,9 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     if not fitted.is_joint_generator:
         diff = ca.mtimes(ca.DM(deviation), diff)
     wt = ca.DM(_weight(d, problem.regularisation))
-    objective = _DEG**2 * sum(ca.mtimes([diff[r, :], wt, diff[r, :].T]) for r in range(deviation.shape[0]))
+    objective = DEG_PER_RAD**2 * sum(
+        ca.mtimes([diff[r, :], wt, diff[r, :].T]) for r in range(deviation.shape[0])
+    )
     objective = objective / max(deviation.shape[0], 1)
     opti.minimize(objective)
 

@@ -12,9 +12,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
+from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
+
 #: Multipliers to SI / the record's units.
-ACC_UNITS = {"m/s^2": 1.0, "g": 9.80665}
-GYR_UNITS = {"rad/s": 1.0, "deg/s": 3.141592653589793 / 180.0}
+ACC_UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_MPS2}
+GYR_UNITS = {"rad/s": 1.0, "deg/s": RAD_PER_DEG}
 MAG_UNITS = {"a.u.": 1.0, "gauss": 1.0, "uT": 0.01}
 TIME_UNITS = {"s": 1.0, "ms": 1e-3, "us": 1e-6}
 
@@ -52,7 +54,7 @@ class TableSensor:
 
 @dataclass(frozen=True)
 class TableLayout:
-    """How to read a column-mapped table.
+    r"""How to read a column-mapped table.
 
     Attributes:
         sensors: The sensors and their columns.
@@ -60,7 +62,7 @@ class TableLayout:
         time_unit: ``"s"``, ``"ms"`` or ``"us"``.
         counter_column: Name of an integer sample-counter column, used when ``time_column`` is empty (the rate then
             comes from ``input.rate_hz``).
-        delimiter: Field separator (any single character, ``"\\t"`` for TAB); empty: the first of TAB, ``;``,
+        delimiter: Field separator (any single character, ``"\t"`` for TAB); empty: the first of TAB, ``;``,
             ``,``, space found on the column-names line.
         decimal: Decimal mark, ``"."`` or ``","``.
         skip_rows: Lines before the column names (a vendor's preamble); blank lines after them are skipped too.

@@ -111,6 +111,7 @@ class BodyInputs:
 
     @property
     def shared(self) -> set[str]:
+        """Segments whose sensors share one heading (9-axis fusion): all of them unless given."""
         return set(self.rot) if self.shared_heading_segments is None else set(self.shared_heading_segments)
 
     def ml_in_world(self, seg: str, axis_in_sensor: np.ndarray) -> np.ndarray:
@@ -120,6 +121,7 @@ class BodyInputs:
         return out
 
     def transitions(self) -> tuple[tuple[str, int, int], ...]:
+        """The posture's turns ``(kind, start_index, end_index)``; none without a posture."""
         return self.posture.transitions() if self.posture is not None else ()
 
 
@@ -133,7 +135,8 @@ def transport_axis(
     """An axis given in sensor A's frame, expressed in sensor B's frame through the static pose.
 
     Args:
-        world_from_a, world_from_b: (N,) orientations of the two sensors.
+        world_from_a: (N,) orientations of sensor A in the world.
+        world_from_b: (N,) orientations of sensor B in the world.
         ok: (N,) True where both are valid.
         window: The static reference (mean relative rotation over its valid samples).
         axis_in_a: (3,) the axis in A's frame.

@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from imupipe.config.schema import ControlConfig, ModelConfig
+from imupipe.pipeline.params import select_params
 
 
 @dataclass(frozen=True, eq=False)
@@ -133,15 +134,8 @@ def recorded_control(
 
     angles, held = model_angles(recorded, model.joint_names, c.shoulder_if_unmeasured_rad)
     fitted = joint_constraint(vhc_result, model.joint_names, c.phase, held)
-    start = OrbitStart(c.theta0_rad, c.thetadot0_rad_s, c.stop_at_rest)
-    feasible = FeasibleSettings(
-        c.feasible_degree,
-        c.feasible_end_at_rest,
-        c.feasible_alpha_margin,
-        c.feasible_min_rate_rad_s,
-        c.feasible_min_rate_fraction,
-        c.feasible_max_rate_rad_s,
-    )
+    start = select_params(c, OrbitStart)
+    feasible = select_params(c, FeasibleSettings, "feasible_")
     plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase)
     vhc = fitted.constraint
     art = synthesise(
@@ -267,7 +261,13 @@ def simulate(
         if not allow_divergence:
             raise
         doc = diverged_document(
-            err, controller.period_s, periods, perturbation_rad, mass_mismatch, seed, mode
+            err,
+            period_s=controller.period_s,
+            periods=periods,
+            perturbation_rad=perturbation_rad,
+            mass_mismatch=mass_mismatch,
+            seed=seed,
+            mode=mode,
         )
         doc.update(closed_loop_verdict(doc, perturbation_rad))
         return err.partial, _with_validity(doc, artifact.doc)
@@ -288,6 +288,7 @@ def _with_validity(doc: dict[str, Any], control_doc: Mapping[str, Any]) -> dict[
 
 def diverged_document(
     err: Any,
+    *,
     period_s: float,
     periods: int,
     perturbation_rad: float,

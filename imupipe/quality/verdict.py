@@ -26,9 +26,9 @@ from typing import Any
 
 import numpy as np
 
+from imupipe.constants import STANDARD_GRAVITY_MPS2
 from imupipe.errors import DataQualityError
 from imupipe.fusion import FusionResult
-from imupipe.fusion.params import STANDARD_GRAVITY_MPS2
 from imupipe.io.streams import SyncedSensor, SyncedTrial
 from imupipe.quality import messages
 from imupipe.quality.gravity import GravityCheck, check_gyro_against_gravity
@@ -79,6 +79,7 @@ class QualityReport:
 
     @property
     def refusals(self) -> list[Finding]:
+        """The findings that refuse the trial."""
         return [f for f in self.findings if f.refuse]
 
     def raise_if_refused(self) -> None:
