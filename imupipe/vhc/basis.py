@@ -151,11 +151,19 @@ def constrained_lstsq(
     if c is None or c.size == 0:
         return np.linalg.lstsq(a, b, rcond=None)[0]
     assert d is not None
-    xp = np.linalg.lstsq(c, d, rcond=None)[0]
-    _, s, vt = np.linalg.svd(c)
-    rank = int(np.sum(s > s[0] * 1e-12)) if s.size else 0
-    null = vt[rank:].T
+    xp, null = particular_and_null_space(c, d)
     if null.shape[1] == 0:
         return xp
     z = np.linalg.lstsq(a @ null, b - a @ xp, rcond=None)[0]
     return xp + null @ z
+
+
+def particular_and_null_space(c: np.ndarray, d: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """A solution ``x_p`` of ``c x = d`` (least squares, minimum norm) and an orthonormal basis ``N`` (columns)
+    of the null space of ``c`` (singular values below 1e-12 of the largest count as zero): every solution is
+    ``x_p + N z``. The shared step of the constrained least squares from the data and from its normal equations.
+    """
+    xp = np.linalg.lstsq(c, d, rcond=None)[0]
+    _, s, vt = np.linalg.svd(c)
+    rank = int(np.sum(s > s[0] * 1e-12)) if s.size else 0
+    return xp, vt[rank:].T

@@ -35,7 +35,13 @@ import numpy as np
 from imupipe.errors import MotionGeneratorError
 from imupipe.jsonsafe import json_ready
 from imupipe.motion.generator import GeneratorChoice
-from imupipe.vhc.basis import SyncFunction, constrained_lstsq, legendre_design, monomial_roundoff_bound
+from imupipe.vhc.basis import (
+    SyncFunction,
+    constrained_lstsq,
+    legendre_design,
+    monomial_roundoff_bound,
+    particular_and_null_space,
+)
 
 
 @dataclass(frozen=True)
@@ -448,10 +454,7 @@ def _normal_lstsq(g: np.ndarray, h: np.ndarray, c: np.ndarray | None, d: np.ndar
     if c is None or c.size == 0:
         return np.linalg.lstsq(g, h, rcond=None)[0]
     assert d is not None
-    xp = np.linalg.lstsq(c, d, rcond=None)[0]
-    _, sv, vt = np.linalg.svd(c)
-    rank = int(np.sum(sv > sv[0] * 1e-12)) if sv.size else 0
-    null = vt[rank:].T
+    xp, null = particular_and_null_space(c, d)
     if null.shape[1] == 0:
         return xp
     z = np.linalg.lstsq(null.T @ g @ null, null.T @ (h - g @ xp), rcond=None)[0]

@@ -14,6 +14,7 @@ from imupipe.vhc.basis import (
     legendre_design,
     monomial_design,
     monomial_roundoff_bound,
+    particular_and_null_space,
     polyval_monomial,
 )
 
@@ -75,3 +76,16 @@ def test_scaled_basis_is_well_conditioned(degree):
     assert cond_monomial > cond_legendre
     if degree >= 5:
         assert cond_monomial > 1e3
+
+
+def test_particular_and_null_space_parametrise_every_solution():
+    rng = np.random.default_rng(3)
+    a = rng.normal(size=(2, 5))
+    c = np.vstack([a, a[0] + a[1]])  # rank 2: the third row is dependent
+    d = c @ rng.normal(size=5)
+    xp, null = particular_and_null_space(c, d)
+    assert null.shape == (5, 3)
+    np.testing.assert_allclose(null.T @ null, np.eye(3), atol=1e-12)
+    for z in rng.normal(size=(4, 3)):
+        np.testing.assert_allclose(c @ (xp + null @ z), d, atol=1e-12)
+    np.testing.assert_allclose(xp, np.linalg.pinv(c) @ d, atol=1e-12)  # the minimum-norm solution
