@@ -1,0 +1,217 @@
+"""Why the default closed loop of a feasible sit-to-stand from rest does not converge (issue 12): measurements.
+
+For each finished run directory (``imupipe run`` on ``imupipe synth [--preset NAME]``, every default except
+``[input]``) the script loads the run's controller from its stage cache (``.cache/control.pkl``: ``pickle.load`` of
+it is the artifact, see :mod:`imupipe.pipeline.cache`) and prints, for the closed loop of the full nonlinear model
+(``"sampled"`` at 1 kHz, as the simulation stage runs it unless said otherwise), ``|x_perp|`` at the start and at
+the arrival, its largest value, the arrival's shift [s] and the peak torque [N m]:
+
+* the motion: generator weights, duration, ``thetadd0 = -gamma/alpha`` at the rest start, the slowest rate
+  ``thetad*`` over the middle of the motion (the design's authority over ``I`` scales with it: eq. 4.62-4.64,
+  ``2 thetad* / alpha``), whether the hip rises from the first samples (a seat would bear nothing);
+* today's loop from ``simulation.perturbation_rad`` 0.02, 0.01, 0.005 and 0 (the sampled-mode floor at arrival);
+* every joint -0.02 (behind the motion), and an offset along the path only (``theta`` +0.04, ``y = 0``);
+* remedy (1a): the finite-horizon problem started at seat-off of the nominal motion (hip +0.02 m);
+* remedy (1b): a plant whose seat supplies the passive joint's torque so that ``theta`` follows the path's reduced
+  dynamics ``alpha thetadd + beta thetad^2 + gamma = 0`` (eq. 4.39) until ``theta`` leaves its seated value by
+  the seat clearance;
+* remedy (3): the motion started at the seated ``theta0`` at a nonzero rate (0.3 and 1.0 rad/s);
+* stiffer ``y`` weights (``Q_y`` 1e3 and 1e4, ``Q_yd`` 30 and 100);
+* the sampled hold's floor: the exact start at 1 and 4 kHz;
+* remedy (2)'s premise: a time-indexed LQR on the full linearisation ``(q - q*(t), qd - qd*(t))`` (no coordinate
+  singular at rest: it sees the effect of ``y`` on ``thetadd`` from the first instant), from 0.002 and 0.02.
+
+Run: ``python benchmarks/bench_closed_loop_start.py RUN_DIR [RUN_DIR ...]`` (a few seconds per row); the results
+of the three issue-12 trials are in ``benchmarks/CLOSED_LOOP_START.md``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy.integrate import solve_ivp
+from scipy.interpolate import interp1d
+
+from imupipe.balance.seat import joint_height_m
+from imupipe.control.law import TransverseController
+from imupipe.control.synthesis import build_controller_problem, synthesise_controller
+from imupipe.dynamics.orbit import Orbit, integrate_orbit
+from imupipe.dynamics.transverse import transverse_linearisation
+from imupipe.errors import ImupipeError
+from imupipe.simulation.closed_loop import SimulationOptions, simulate_closed_loop
+
+SEAT_CLEARANCE_M = 0.02  # motion.seat_clearance_m's default
+
+
+def load_controller(run_dir: Path) -> TransverseController:
+    """The controller of a finished run (its cached control artifact)."""
+    with open(run_dir / ".cache" / "control.pkl", "rb") as stream:
+        return pickle.load(stream).controller  # type: ignore[no-any-return]
+
+
+def _row(tag: str, run: Callable[[], Any]) -> None:
+    try:
+        d = run().to_json()
+    except (ImupipeError, ValueError) as err:
+        print(f"  {tag}: fails: {str(err)[:140]}")
+        return
+    print(
+        f"  {tag}: |x_perp| {d['transverse_norm_initial']:.3f} -> {d['transverse_norm_final']:.3f}"
+        f" (max {max(d['transverse_norm_per_period']):.3f}), arrival {d.get('arrival_delay_s', 0.0):+.2f} s,"
+        f" peak {d['max_abs_torque_nm']:.0f} N m",
+        flush=True,
+    )
+
+
+def _resynthesise(
+    c: TransverseController, orbit: Orbit, q_weights: object | None = None
+) -> TransverseController:
+    system = transverse_linearisation(c.system.model, c.system.vhc, orbit)
+    q = np.diag(c.Q) if q_weights is None else q_weights
+    return synthesise_controller(
+        build_controller_problem(system, q, np.diag(c.R), torque_limit_nm=c.torque_limit_nm)
+    )
+
+
+class SeatHeldPlant:
+    """The model, with a seat that supplies the passive joint's torque so that ``theta`` follows the path's reduced
+    dynamics while ``|theta - theta_seated| < dtheta_rad`` (duck-types the plant of ``simulate_closed_loop``)."""
+
+    def __init__(self, c: TransverseController, theta_seated: float, dtheta_rad: float) -> None:
+        self.model, self.reduced = c.system.model, c.system.orbit.reduced
+        self.w = c.system.vhc.theta_weights
+        self.n, self.B = self.model.n, self.model.B
+        self.theta_seated, self.dtheta_rad = theta_seated, dtheta_rad
+
+    def forward_dynamics(self, q: np.ndarray, qd: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        th, thd = float(self.w @ q), float(self.w @ qd)
+        free = self.model.forward_dynamics(q, qd, tau)
+        if abs(th - self.theta_seated) >= self.dtheta_rad:
+            return free
+        unit = np.zeros(self.n)
+        unit[self.model.passive_index] = 1.0
+        per_nm = self.model.forward_dynamics(q, qd, tau + unit) - free  # qdd is affine in the passive torque
+        k = (float(self.reduced.thetaddot(th, thd)) - float(self.w @ free)) / float(self.w @ per_nm)
+        return free + k * per_nm
+
+
+def tracking_lqr(c: TransverseController, offset_rad: float, r_weight: float = 1e-4) -> str:
+    """A time-indexed finite-horizon LQR on the full linearisation along the motion (Q = I, R = r I), its
+    nonlinear closed loop from every joint + ``offset_rad``: the largest and final ``||x - x*(t)||``."""
+    s, model = c.system, c.system.model
+    n, b, orbit = model.n, model.B, s.orbit
+    ts = np.linspace(0.0, orbit.period_s, 801)
+    xs, us, a_mats, b_mats = [], [], [], []
+    for t in ts:
+        th, thd, _ = orbit.state(float(t))
+        q, qd = s.vhc.phi(th), s.vhc.phi(th, 1) * thd
+        u = s.feedback_torque(q, qd, np.zeros(n - 1))
+        dq, dv, minv = model.forward_dynamics_derivatives(q, qd, b @ u)
+        a = np.zeros((2 * n, 2 * n))
+        a[:n, n:], a[n:, :n], a[n:, n:] = np.eye(n), dq, dv
+        bm = np.zeros((2 * n, n - 1))
+        bm[n:] = minv @ b
+        xs.append(np.concatenate([q, qd]))
+        us.append(u)
+        a_mats.append(a)
+        b_mats.append(bm)
+    ai, bi = interp1d(ts, np.array(a_mats), axis=0), interp1d(ts, np.array(b_mats), axis=0)
+    qw, rinv = np.eye(2 * n), np.eye(n - 1) / r_weight
+
+    def riccati(t: float, p: np.ndarray) -> np.ndarray:
+        pm, a, bm = p.reshape(2 * n, 2 * n), ai(t), bi(t)
+        return -(a.T @ pm + pm @ a - pm @ bm @ rinv @ bm.T @ pm + qw).ravel()
+
+    sol = solve_ivp(riccati, (ts[-1], 0.0), qw.ravel(), t_eval=ts[::-1], rtol=1e-8, atol=1e-10)
+    p = sol.y.T[::-1].reshape(-1, 2 * n, 2 * n)
+    gains = interp1d(ts, np.array([rinv @ bi(t).T @ p[i] for i, t in enumerate(ts)]), axis=0)
+    xi, ui = interp1d(ts, np.array(xs), axis=0), interp1d(ts, np.array(us), axis=0)
+
+    def rhs(t: float, x: np.ndarray) -> np.ndarray:
+        tt = min(t, ts[-1])
+        u = ui(tt) - gains(tt) @ (x - xi(tt))
+        return np.concatenate([x[n:], model.forward_dynamics(x[:n], x[n:], b @ u)])
+
+    x0 = xs[0] + np.concatenate([np.full(n, offset_rad), np.zeros(n)])
+    run = solve_ivp(rhs, (0.0, ts[-1]), x0, t_eval=ts, rtol=1e-7, atol=1e-9)
+    err = np.linalg.norm(run.y.T - np.array(xs)[: run.y.shape[1]], axis=1)
+    return f"||x - x*|| {err[0]:.3f} -> {err[-1]:.3g} (max {err.max():.3g})"
+
+
+def report(run_dir: Path) -> None:
+    """Print the measurements of one run (see the module docstring)."""
+    c = load_controller(run_dir)
+    s = c.system
+    orbit, model, n = s.orbit, s.model, s.model.n
+    alpha, _, gamma = orbit.reduced.coefficients(orbit.theta0)
+    q = np.array([s.vhc.phi(th) for th in orbit.theta])
+    hip_z = joint_height_m(model.pin_model, q, "hip")
+    k = len(orbit.t_s)
+    first = np.searchsorted(orbit.t_s, 0.2)
+    print(
+        f"[{run_dir}] generator {s.vhc.generator} w {s.vhc.theta_weights.tolist()}, T {orbit.period_s:.3f} s,"
+        f" thetadd0 {-gamma / alpha:.3f} rad/s^2, thetad* {orbit.thetadot[k // 10 : -k // 5].min():.3f} rad/s at"
+        f" the slowest (middle), hip rising over the first 0.2 s: {bool(np.all(np.diff(hip_z[:first]) > 0))}"
+    )
+
+    def sim(
+        offset: np.ndarray, plant: Any = None, ctl: TransverseController = c, mode: str = "sampled"
+    ) -> Any:
+        opts = SimulationOptions(mode=mode, periods=1, initial_offset=tuple(offset) + (0.0,) * n)
+        return simulate_closed_loop(ctl, opts, plant=plant)
+
+    for pr in (0.02, 0.01, 0.005, 0.0):
+        _row(f"today, every joint +{pr}", lambda pr=pr: sim(np.full(n, pr)))
+    _row("today, every joint -0.02", lambda: sim(np.full(n, -0.02)))
+    direction = float(np.sign(orbit.theta[-1] - orbit.theta0))
+    along = s.vhc.phi(orbit.theta0 + 0.04 * direction) - s.vhc.phi(orbit.theta0)
+    _row("along the path only (theta +0.04, y = 0)", lambda: sim(along))
+    off = np.full(n, 0.02)
+    i = int(np.argmax(hip_z > hip_z[0] + SEAT_CLEARANCE_M))
+    th_end = float(orbit.theta[-1])
+
+    def from_(th0: float, thd0: float) -> TransverseController:
+        return _resynthesise(c, integrate_orbit(orbit.reduced, th0, thd0, theta_end=th_end))
+
+    _row(
+        f"(1a) motion from seat-off (t {orbit.t_s[i]:.2f} s, thetad {orbit.thetadot[i]:.2f} rad/s), +0.02",
+        lambda: sim(off, ctl=from_(float(orbit.theta[i]), float(orbit.thetadot[i]))),
+    )
+    dtheta = abs(float(orbit.theta[i]) - orbit.theta0)
+    seated = orbit.theta0 + 0.02 * float(s.vhc.theta_weights.sum())
+    _row(
+        f"(1b) seat holds the passive joint until |dtheta| {dtheta:.3f} rad, +0.02",
+        lambda: sim(off, plant=SeatHeldPlant(c, seated, dtheta)),
+    )
+    for rate in (0.3, 1.0):
+        _row(
+            f"(3) motion from theta0 at {rate} rad/s, +0.02",
+            lambda rate=rate: sim(off, ctl=from_(orbit.theta0, rate)),
+        )
+    m = s.n_inputs
+    for q_y, q_yd in ((1e3, 30.0), (1e4, 100.0)):
+        stiff = _resynthesise(c, orbit, [1.0] + [q_y] * m + [q_yd] * m)
+        _row(f"Q_y {q_y:g}, Q_yd {q_yd:g}, +0.02", lambda stiff=stiff: sim(off, ctl=stiff))
+    for rate in (1000.0, 4000.0):  # the sampled hold's floor at the arrival, from the exact start
+        opts = SimulationOptions(mode="sampled", periods=1, control_rate_hz=rate)
+        _row(f"exact start, sampled at {rate:g} Hz", lambda opts=opts: simulate_closed_loop(c, opts))
+    for pr in (0.002, 0.02):
+        print(
+            f"  (2) time-indexed LQR on the full state, every joint +{pr}: {tracking_lqr(c, pr)}", flush=True
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run_dirs", nargs="+", type=Path, help="finished `imupipe run` output directories")
+    for run_dir in parser.parse_args().run_dirs:
+        report(run_dir)
+
+
+if __name__ == "__main__":
+    main()
