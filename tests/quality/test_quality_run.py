@@ -91,7 +91,9 @@ def test_refuse_false_goes_on_with_the_warning_in_summary_and_report(
         quality=fusion["quality"],
         quality_warnings=tuple(fusion["warnings"]),
     )  # the report section reads the typed summary the stage returned (summary.json is its to_json())
-    assert typed.to_json()["quality"] == fusion["quality"] and typed.to_json()["warnings"] == fusion["warnings"]
+    assert (
+        typed.to_json()["quality"] == fusion["quality"] and typed.to_json()["warnings"] == fusion["warnings"]
+    )
     section = "\n".join(_section_quality(typed))
     assert "## Data quality" in section and f"- warning: sensor {THIGH} (thigh)" in section
 
