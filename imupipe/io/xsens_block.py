@@ -12,6 +12,7 @@ import csv
 import dataclasses
 import io
 import re
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -260,13 +261,17 @@ def read_with_pandas(p: Path, raw: bytes, h: ExportHeader) -> tuple[dict[str, np
     return {name: frame[name].to_numpy() for name in h.names}, LineNumbers(raw, h, lines)
 
 
-def read_block_fast(raw: FileBytes, h: ExportHeader, *, decimal: str = ".") -> pd.DataFrame | None:
+def read_block_fast(
+    raw: FileBytes, h: ExportHeader, *, decimal: str = ".", usecols: Sequence[str] | None = None
+) -> pd.DataFrame | None:
     """Every column of the data block as pandas parses it (its own NA set, inferred types), when the parse proves
     the block well formed; None otherwise (the caller then checks each line and names the bad one).
 
     Proof: pandas refuses a row with more fields than columns, and the delimiter count of the block equals
     (columns - 1) per row only when no row has fewer. A trailing delimiter (an extra empty field, as old exports
-    write) is allowed when the first row has one; the extra column must then be empty throughout.
+    write) is allowed when the first row has one; the extra column must then be empty throughout. ``usecols``:
+    only these columns are converted to numbers (every row is still split into all its fields, so the proof
+    holds); a vendor table often carries channels no sensor uses (force plates, EMG).
     """
     head = bytes(raw[h.data_start : min(h.data_start + (1 << 16), h.data_end)])
     first = next((line.rstrip(b"\r") for line in head.split(b"\n") if line.strip()), b"")
@@ -289,6 +294,7 @@ def read_block_fast(raw: FileBytes, h: ExportHeader, *, decimal: str = ".") -> p
             skip_blank_lines=True,
             skipinitialspace=f"{h.delimiter} ".encode() in head,
             engine="c",
+            usecols=None if usecols is None else [*usecols, *(["__trailing__"] if trailing else [])],
         )
     except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
         return None
