@@ -11,7 +11,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from imupipe.config._base import _DEG, Segment, _Section
+from imupipe.config._base import Segment, _Section
 from imupipe.fusion.params import FusionParams
 from imupipe.io.table_layout import (
     ACC_UNITS,
@@ -200,57 +200,60 @@ class FusionConfig(_Section):
     """
 
     mode: Literal["9axis", "6axis", "onboard"] = Field(
-        default="9axis",
+        default=_FUSION.mode,
         description="[-] `9axis` uses the magnetometer for heading; `6axis` ignores it (heading from the gyro); "
         "`onboard` runs no filter and takes each file's own (XKF3hm) orientation, for exports without a "
         "gyroscope (needs Quat, Mat or Roll/Pitch/Yaw columns).",
         examples=["9axis"],
     )
     onboard_attitude_std_rad: float = Field(
-        default=0.75 * _DEG,
+        default=_FUSION.onboard_attitude_std_rad,
         gt=0,
         description="[rad] `onboard` mode: tilt std given to the on-board orientation (the heading gets "
         "`mag_heading_std_rad`); MTw dynamic roll/pitch accuracy 0.75 deg RMS.",
         examples=[0.013],
     )
     gyro_noise_density_rad_s_rthz: float = Field(
-        default=0.01 * _DEG,
+        default=_FUSION.gyro_noise_density_rad_s_rthz,
         gt=0,
         description="[rad/s/sqrt(Hz)] Gyroscope white-noise density; MTw 0.01 deg/s/sqrt(Hz).",
         examples=[1.745e-4],
     )
     gyro_scale_std: float = Field(
-        default=0.003,
+        default=_FUSION.gyro_scale_std,
         ge=0,
         description="[-] Relative error of the measured rate (scale factor, misalignment); adds "
         "(value |omega| dt)^2 per step; 0 disables.",
         examples=[0.003],
     )
     gap_rate_std_rad_s: float = Field(
-        default=0.1,
+        default=_FUSION.gap_rate_std_rad_s,
         ge=0,
         description="[rad/s] Std of the rate assumed across a gap of dropped packets; 0: trust the "
         "interpolated rate fully.",
         examples=[0.1],
     )
     gyro_bias_random_walk_rad_s2_rthz: float = Field(
-        default=2e-5, gt=0, description="[rad/s^2/sqrt(Hz)] Gyro-bias random walk.", examples=[2e-5]
+        default=_FUSION.gyro_bias_random_walk_rad_s2_rthz,
+        gt=0,
+        description="[rad/s^2/sqrt(Hz)] Gyro-bias random walk.",
+        examples=[2e-5],
     )
     acc_noise_density_mps2_rthz: float = Field(
-        default=200e-6 * 9.80665,
+        default=_FUSION.acc_noise_density_mps2_rthz,
         gt=0,
         description="[m/s^2/sqrt(Hz)] Accelerometer white-noise density; MTw 200 ug/sqrt(Hz).",
         examples=[1.96e-3],
     )
     acc_motion_std_mps2: float = Field(
-        default=0.5,
+        default=_FUSION.acc_motion_std_mps2,
         ge=0,
         description="[m/s^2] Std of body (non-gravitational) acceleration during slow motion; "
         "0: the accelerometer sees gravity only.",
         examples=[0.5],
     )
     acc_adaptive_gain: float = Field(
-        default=1.0,
+        default=_FUSION.acc_adaptive_gain,
         ge=0,
         description="[-] Body-acceleration variance per unit of the moving mean of (|a| - g)^2 over "
         "`acc_motion_window_s`, weighed as a disturbance of correlation time `acc_motion_correlation_s`; "
@@ -272,14 +275,17 @@ class FusionConfig(_Section):
         examples=[0.1],
     )
     acc_gate_mps2: float = Field(
-        default=1.0,
+        default=_FUSION.acc_gate_mps2,
         gt=0,
         description="[m/s^2] Accelerometer samples where the moving mean of |a| - g over "
         "`acc_motion_window_s` is off by more than this are not used (a wrong scale or unit).",
         examples=[1.0],
     )
     mag_heading_std_rad: float = Field(
-        default=2.0 * _DEG, gt=0, description="[rad] Std of the magnetometer heading.", examples=[0.035]
+        default=_FUSION.mag_heading_std_rad,
+        gt=0,
+        description="[rad] Std of the magnetometer heading.",
+        examples=[0.035],
     )
     mag_correlation_s: float = Field(
         default=_FUSION.mag_correlation_s,
@@ -289,42 +295,45 @@ class FusionConfig(_Section):
         examples=[0.5],
     )
     mag_norm_gate: float = Field(
-        default=0.05,
+        default=_FUSION.mag_norm_gate,
         gt=0,
         description="[-] Skip magnetometer samples whose norm differs from the static-start norm by "
         "more than this fraction.",
         examples=[0.05],
     )
     mag_dip_gate_rad: float = Field(
-        default=5.0 * _DEG,
+        default=_FUSION.mag_dip_gate_rad,
         gt=0,
         description="[rad] Skip magnetometer samples whose dip differs from the static-start dip by more.",
         examples=[0.087],
     )
     static_window_s: float = Field(
-        default=1.0,
+        default=_FUSION.static_window_s,
         gt=0,
         description="[s] Length of the static start used to initialise tilt, heading and bias.",
         examples=[1.0],
     )
     static_max_rate_rad_s: float = Field(
-        default=3.0 * _DEG,
+        default=_FUSION.static_max_rate_rad_s,
         ge=0,
         description="[rad/s] The start counts as static below this mean gyro norm; 0: never "
         "static (bias starts at 0).",
         examples=[0.052],
     )
     bias_init_std_rad_s: float = Field(
-        default=0.5 * _DEG, gt=0, description="[rad/s] Initial gyro-bias std.", examples=[0.0087]
+        default=_FUSION.bias_init_std_rad_s,
+        gt=0,
+        description="[rad/s] Initial gyro-bias std.",
+        examples=[0.0087],
     )
     heading_init_std_rad: float = Field(
-        default=5.0 * _DEG, gt=0, description="[rad] Initial heading std.", examples=[0.087]
+        default=_FUSION.heading_init_std_rad, gt=0, description="[rad] Initial heading std.", examples=[0.087]
     )
     tilt_init_std_rad: float = Field(
-        default=1.0 * _DEG, gt=0, description="[rad] Initial tilt std.", examples=[0.017]
+        default=_FUSION.tilt_init_std_rad, gt=0, description="[rad] Initial tilt std.", examples=[0.017]
     )
     smoother: bool = Field(
-        default=True,
+        default=_FUSION.smoother,
         description="[-] Run the backward (RTS) pass: every sample uses past and future.",
         examples=[True],
     )

@@ -12,12 +12,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Literal
 
 from imupipe.errors import ConfigError
 
 DEG = math.pi / 180.0
 #: Standard gravity [m/s^2], the magnitude the accelerometer gate compares |acc| with.
 STANDARD_GRAVITY_MPS2 = 9.80665
+
+
+#: The fusion modes (:class:`FusionParams` ``mode``).
+FusionMode = Literal["9axis", "6axis", "onboard"]
 
 
 @dataclass(frozen=True)
@@ -86,7 +91,7 @@ class FusionParams:
         smoother: Run the backward Rauch-Tung-Striebel pass (every sample uses past and future samples).
     """
 
-    mode: str = "9axis"
+    mode: FusionMode = "9axis"
     onboard_attitude_std_rad: float = 0.75 * DEG
     gyro_noise_density_rad_s_rthz: float = 0.01 * DEG
     gyro_scale_std: float = 0.003
