@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem
 from imupipe.dynamics.fitted_constraint import FittedConstraint
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.recorded_phases import recorded_motion
@@ -20,7 +21,6 @@ from imupipe.dynamics.singular import path_passability
 from imupipe.errors import ModelError
 from imupipe.kinematics.result import AnglesResult
 from imupipe.motion.monotone import PhaseLike
-from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,11 @@ slower; checked against Pinocchio):
   Legendre basis (``mean_x P_k^2 = 1/(2k+1)``), plus ``regularisation`` times the same mean of the difference
   of ``d^2 Phi_j / dx^2`` (discourages wiggles of the extra degrees; zero when the fitted path is feasible,
   so a feasible fitted path is returned unchanged).
-* ``sign`` is tried both ways unless ``alpha_sign`` forces it; ipopt starts from the fitted coefficients.
+* ``Phi_j``, ``Phi_j'``, ``Phi_j''`` at the grid points are variables too, tied to the coefficients by linear
+  equalities (the same optimum; each collocation constraint then involves one grid point's variables, so the
+  exact Hessian is block-diagonal and cheap to derive and evaluate).
+* ``sign`` is tried both ways unless ``alpha_sign`` forces it (one programme, built once, the sign a
+  parameter); every solve starts from the fitted coefficients.
 
 The result checks itself by a second method: :func:`imupipe.dynamics.orbit.integrate_orbit` of the new VHC
 from ``(theta_start, sqrt(Y_0))`` must reach ``theta_end`` (a finite motion, DOP853) with ``thetad^2`` equal to
@@ -52,7 +56,7 @@ from numpy.polynomial import Legendre, Polynomial
 from numpy.polynomial import legendre as leg
 from scipy.optimize import brentq
 
-from imupipe.control.feasible_nlp import Attempt, solve_for_sign
+from imupipe.control.feasible_nlp import Attempt, solve_signs
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
@@ -223,7 +227,7 @@ class FeasibleVhcProblem:
                 f"feasible VHC: degree {self.degree} is below the fitted degree {self.fitted_degree}"
             )
         signs = (self.alpha_sign,) if self.alpha_sign is not None else (1, -1)
-        attempts: list[Attempt] = [solve_for_sign(self, int(s)) for s in signs]
+        attempts: list[Attempt] = solve_signs(self, [int(s) for s in signs])
         ok = [a for a in attempts if a.success]
         if not ok:
             tried = "; ".join(a.describe() for a in attempts)

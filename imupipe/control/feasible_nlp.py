@@ -1,10 +1,12 @@
-"""The nonlinear programme behind :class:`~imupipe.control.feasible.FeasibleVhcProblem`: one ipopt solve per sign
-of alpha (casadi ``Opti``), Hermite-Simpson collocation of ``(alpha / 2) dY/dtheta + beta Y + gamma = 0`` in a
-scaled Legendre basis (the formulation is in :mod:`imupipe.control.feasible`)."""
+"""The nonlinear programme behind :class:`~imupipe.control.feasible.FeasibleVhcProblem`: built once, one ipopt
+solve per sign of alpha (casadi ``Opti``, the sign a parameter), Hermite-Simpson collocation of
+``(alpha / 2) dY/dtheta + beta Y + gamma = 0`` in a scaled Legendre basis (the formulation is in
+:mod:`imupipe.control.feasible`)."""
 
 from __future__ import annotations
 
 import time
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Any, Protocol
 
@@ -64,6 +66,7 @@ class FeasibleVhcProblem(Protocol):
 
 
 _DEG = 180.0 / np.pi
+_CONSTR_TOL = 1e-10  # ipopt's constraint violation tolerance (the equalities in their own units)
 
 
 @dataclass(frozen=True)
@@ -120,9 +123,53 @@ def _weight(d: int, regularisation: float) -> np.ndarray:
 
 def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     """Solve the programme with ``sign * alpha >= margin``, started from the fitted coefficients."""
+    return solve_signs(problem, (sign,))[0]
+
+
+def solve_signs(problem: FeasibleVhcProblem, signs: Sequence[int]) -> list[Attempt]:
+    """Solve the programme for each sign of alpha in ``signs``, each started from the fitted coefficients.
+
+    The programme is built and handed to ipopt once (the sign is a parameter of it): building it (the casadi
+    graph expanded, its exact Hessian derived) costs about as much as one solve. The joint functions
+    ``Phi_j``, ``Phi_j'``, ``Phi_j''`` at the grid points are variables of their own, tied to the coefficients
+    by linear equalities: the same optimum, but every collocation constraint then depends on the variables of
+    its own grid point only, so the Hessian of the Lagrangian is block-diagonal (~1 ms to evaluate instead of
+    ~3-8 ms when every constraint is dense in the coefficients) and cheap to derive.
+
+    Returns:
+        One :class:`Attempt` per sign, in order; ``time_s`` of the first includes the building.
+    """
+    t0 = time.perf_counter()
+    nlp = _build(problem)
+    out = []
+    for sign in signs:
+        out.append(_solve(problem, nlp, int(sign), t0))
+        t0 = time.perf_counter()
+    return out
+
+
+@dataclass(frozen=True)
+class _Programme:
+    """The built programme: casadi ``Opti``, its variables and expressions, and the initial guesses."""
+
+    opti: Any
+    sign: Any
+    coef: Any
+    y: Any
+    s: Any
+    dyn_nodes: Any
+    dyn_mids: Any
+    margin: Any
+    objective: Any
+    initial: tuple[tuple[Any, np.ndarray], ...]
+    shape: tuple[int, int]
+    hi_node: int
+
+
+def _build(problem: FeasibleVhcProblem) -> _Programme:
+    """The programme of the module doc, with ``sign`` a parameter."""
     import casadi as ca
 
-    t0 = time.perf_counter()
     model = problem.model
     n = model.n
     fitted = problem.fitted
@@ -142,9 +189,11 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     abg = passive_row_function(model).map(npts)
 
     opti = ca.Opti()
+    sign = opti.parameter()
     coef = opti.variable(len(others), d + 1)
     y = opti.variable(n_int + 1)
     s = opti.variable(n_int + 1)
+    initial: list[tuple[Any, np.ndarray]] = [(coef, fit)]
     rows0: list[Any] = []
     rows1: list[Any] = []
     rows2: list[Any] = []
@@ -153,11 +202,13 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
             rows0.append(ca.DM(th).T)
             rows1.append(ca.DM.ones(1, npts))
             rows2.append(ca.DM.zeros(1, npts))
-        else:
+        else:  # Phi, Phi', Phi'' on the grid: variables tied to the coefficients (a local Hessian)
             r = others.index(i)
-            rows0.append(ca.mtimes(coef[r, :], ca.DM(v0.T)))
-            rows1.append(ca.mtimes(coef[r, :], ca.DM(v1.T)))
-            rows2.append(ca.mtimes(coef[r, :], ca.DM(v2.T)))
+            z = opti.variable(3, npts)
+            for k, (rows, v) in enumerate(((rows0, v0), (rows1, v1), (rows2, v2))):
+                opti.subject_to(z[k, :] == ca.mtimes(coef[r, :], ca.DM(v.T)))
+                rows.append(z[k, :])
+            initial.append((z, np.vstack([v0 @ fit[r], v1 @ fit[r], v2 @ fit[r]])))
     if not fitted.is_joint_generator:  # Phi_e = (theta - sum_O w_j Phi_j) / w_e: w^T Phi = theta exactly
         for rows in (rows0, rows1, rows2):
             rows[elim] = (rows[elim] - sum(float(w[i]) * rows[i] for i in others if w[i] != 0.0)) / float(
@@ -207,9 +258,7 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     y_guess[0] = y0
     if problem.end_at_rest:
         y_guess[-1] = 0.0
-    opti.set_initial(coef, fit)
-    opti.set_initial(y, y_guess)
-    opti.set_initial(s, np.gradient(y_guess, h))
+    initial += [(y, y_guess), (s, np.gradient(y_guess, h))]
     opti.solver(
         "ipopt",
         {"print_time": False, "error_on_fail": False, "expand": True},
@@ -218,10 +267,34 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
             "sb": "yes",
             "max_iter": int(problem.max_iter),
             "tol": 1e-10,
-            "constr_viol_tol": 1e-10,
+            "constr_viol_tol": _CONSTR_TOL,
             "acceptable_iter": 0,
         },
     )
+    return _Programme(
+        opti,
+        sign,
+        coef,
+        y,
+        s,
+        dyn_nodes,
+        dyn_mids,
+        margin,
+        objective,
+        tuple(initial),
+        (len(others), d + 1),
+        hi_node,
+    )
+
+
+def _solve(problem: FeasibleVhcProblem, nlp: _Programme, sign: int, t0: float) -> Attempt:
+    """One solve of the built programme with ``sign * alpha >= margin``, from the initial guesses."""
+    opti = nlp.opti
+    opti.set_value(nlp.sign, float(sign))
+    for var, value in nlp.initial:
+        opti.set_initial(var, value)
+    y0 = problem.start_rate_rad_s**2
+    ymin = problem.min_rate_rad_s**2
     with native_interrupts() as signals:  # casadi turns Ctrl-C into a failed solve: never a result
         try:
             sol = opti.solve()
@@ -237,13 +310,17 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     success = bool(stats.get("success", False))
     violations = {
         "reduced dynamics (rel. alpha_scale)": float(
-            max(np.max(np.abs(val(dyn_nodes))), np.max(np.abs(val(dyn_mids))))
+            max(np.max(np.abs(val(nlp.dyn_nodes))), np.max(np.abs(val(nlp.dyn_mids))))
         ),
-        "alpha margin": float(max(0.0, -np.min(val(margin)))),
+        "alpha margin": float(max(0.0, -np.min(val(nlp.margin)))),
     }
-    yv = np.asarray(val(y), float).ravel()
+    yv = np.asarray(val(nlp.y), float).ravel()
+    # Y = thetad^2 is a square: a value below zero by no more than the constraint tolerance is the round-off of
+    # Y_0 = 0 (from rest) or Y_N = 0 (at rest), e.g. -6e-34; anything further below stays for the check
+    yv[(yv < 0.0) & (yv >= -_CONSTR_TOL)] = 0.0
+    hi_node = nlp.hi_node
     inside = yv[1:hi_node] if hi_node > 1 else np.zeros(0)
-    sv = np.asarray(val(s), float).ravel()
+    sv = np.asarray(val(nlp.s), float).ravel()
     rest = []
     if y0 == 0.0:
         rest.append(2.0 * problem.min_rest_accel_rad_s2 - problem.direction * sv[0])
@@ -259,8 +336,8 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
         success,
         status,
         iters,
-        float(val(objective)),
-        np.asarray(val(coef), float).reshape(len(others), d + 1),
+        float(val(nlp.objective)),
+        np.asarray(val(nlp.coef), float).reshape(nlp.shape),
         yv,
         violations,
         time.perf_counter() - t0,
