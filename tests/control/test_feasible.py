@@ -8,6 +8,7 @@ import pytest
 from dynamics_cases import CART_PHI, DEMO_POLYS, DEMO_RANGE
 
 from imupipe.control.feasible import FeasibleVhcProblem
+from imupipe.control.feasible_nlp import solve_signs
 from imupipe.dynamics.chain import cart_pendulum_chain
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
@@ -61,6 +62,20 @@ def demo_result():
     model = build_human4(1.80, 80.0)
     problem = FeasibleVhcProblem(model, "knee", DEMO_POLYS, *DEMO_RANGE, max_rate_rad_s=2.5)
     return model, problem, problem.solve()
+
+
+def test_one_programme_solves_each_sign_as_a_fresh_one_would(demo_result):
+    # the programme is built once and solved per sign: no solve may inherit the previous one's iterate,
+    # multipliers or sign (the other order, and each sign on a programme of its own, give the same optimum)
+    _, problem, _ = demo_result
+    both = {a.sign: a for a in solve_signs(problem, (-1, 1))}
+    for sign in (1, -1):
+        (alone,) = solve_signs(problem, (sign,))
+        assert alone.success and both[sign].success
+        assert both[sign].objective == pytest.approx(alone.objective, rel=1e-9)
+        np.testing.assert_allclose(both[sign].legendre, alone.legendre, atol=1e-8)
+        np.testing.assert_allclose(both[sign].y, alone.y, atol=1e-8)
+    assert both[1].objective != pytest.approx(both[-1].objective, rel=1e-3)  # two different programmes
 
 
 def test_the_demo_path_is_infeasible_with_a_passive_ankle():
