@@ -194,10 +194,11 @@ class TransverseSystem:
         return self.matrices(t)[1]
 
     def sample(self, t_s: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """``(t, A, B)`` on ``t_s`` (default: the orbit's grid): shapes (N,), (N, 2n-1, 2n-1), (N, 2n-1, n-1)."""
+        """``(t, A, B)`` on ``t_s`` (default: the orbit's grid): shapes (N,), (N, 2n-1, 2n-1), (N, 2n-1, n-1)
+        (:meth:`matrices_batch`)."""
         t = self.orbit.t_s if t_s is None else np.asarray(t_s, float)
-        mats = [self.matrices(float(ti)) for ti in t]
-        return t, np.array([a for a, _ in mats]), np.array([b for _, b in mats])
+        a, b = self.matrices_batch(t)
+        return t, a, b
 
     # ----- coordinates and feedback ------------------------------------------------------------------------
     def coordinates(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
