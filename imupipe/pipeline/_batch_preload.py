@@ -31,6 +31,7 @@ LAZY = (
     "pyarrow.pandas_compat",
     "numba",
     "pinocchio",
+    "casadi",  # the feasible-VHC programme (ipopt); no thread at import (a process with it has one task)
     "matplotlib.pyplot",  # after matplotlib.use("Agg"), as the report figures do
     "matplotlib.backends.backend_agg",
     "imupipe.config",
