@@ -19,6 +19,23 @@ from imupipe.viz import paths
 from imupipe.viz.stick import SEGMENT_FRACTIONS, stick_points
 
 _AXES = ["x", "y", "z"]
+
+#: The most rows one per-sample series (a signal, an orientation, a stick figure, a VHC's points) puts in the
+#: recording: a longer one is logged at every k-th sample, k = ceil(N / MAX_SERIES_ROWS) (100 000 rows: a
+#: 16-minute recording at 100 Hz in full; 60 minutes at every 4th sample, 25 Hz, about a tenth of a pixel
+#: apart on a screen-wide plot). rerun keeps what is logged in memory until the recording is saved, and then
+#: the encoded file too: a 60-minute trial logged in full cost ~0.9 GB of peak memory for a 354 MB run.rrd
+#: (benchmarks/SCALE.md). The result files keep every sample.
+MAX_SERIES_ROWS = 100_000
+
+
+def series_step(n_rows: int, max_rows: int | None = None) -> int:
+    """The smallest stride that logs at most ``max_rows`` (None: :data:`MAX_SERIES_ROWS`) of ``n_rows`` rows
+    (1: every row) [-]."""
+    cap = MAX_SERIES_ROWS if max_rows is None else max_rows
+    return max(1, math.ceil(n_rows / cap))
+
+
 _COLORS = [[230, 60, 60], [60, 170, 60], [60, 90, 230]]
 
 
@@ -33,10 +50,15 @@ def _scalars(
     values: np.ndarray,
     names: list[str] | None = None,
     timeline: str = paths.TIME,
+    every_row: bool = False,
 ) -> None:
+    """One scalar series (``values`` (N,) or (N, k) at ``t`` (N,)), at most :data:`MAX_SERIES_ROWS` rows of it
+    (``every_row``: every row given, for rows already chosen to draw the same line)."""
     import rerun as rr
 
-    v = np.asarray(values, dtype=float)
+    step = 1 if every_row else series_step(len(t))
+    v = np.asarray(values, dtype=float)[::step]
+    t = np.asarray(t)[::step]
     rec.send_columns(entity, indexes=_time(rr, t, timeline), columns=rr.Scalars.columns(scalars=v))
     if names is not None:
         rec.log(entity, rr.SeriesLines(names=names, colors=_COLORS[: len(names)] or None), static=True)
@@ -66,6 +88,7 @@ def log_fusion(rec: Any, fusion: Any) -> None:
     for i, (dev, s) in enumerate(_sensor_items(fusion)):
         wxyz = np.asarray(s.world_from_sensor_quat_wxyz, dtype=float)
         ok = np.all(np.isfinite(wxyz), axis=1)
+        ok[np.arange(ok.size) % series_step(ok.size) != 0] = False  # at most MAX_SERIES_ROWS samples
         xyzw = wxyz[ok][:, [1, 2, 3, 0]]
         rec.log(paths.fusion_frame(dev), rr.Transform3D(translation=[0.4 * i, 0.0, 0.0]), static=True)
         rec.log(paths.fusion_orientation(dev), rr.TransformAxes3D(0.15), static=True)
@@ -78,12 +101,12 @@ def log_fusion(rec: Any, fusion: Any) -> None:
         if std is not None:
             std = np.asarray(std, dtype=float)
             keep = polyline_points(t, std, STD_STRIDE, STD_TOLERANCE_RAD)
-            _scalars(rec, paths.fusion_std(dev), t[keep], std[keep], _AXES)
+            _scalars(rec, paths.fusion_std(dev), t[keep], std[keep], _AXES, every_row=True)
         acc_flag, mag_flag = getattr(s, "acc_flag", None), getattr(s, "mag_flag", None)
         if acc_flag is not None and mag_flag is not None:
             flags = np.column_stack([np.asarray(acc_flag, dtype=float), np.asarray(mag_flag, dtype=float)])
             keep = step_points(flags)
-            _scalars(rec, paths.fusion_gating(dev), t[keep], flags[keep], ["acc", "mag"])
+            _scalars(rec, paths.fusion_gating(dev), t[keep], flags[keep], ["acc", "mag"], every_row=True)
 
 
 #: The attitude std is logged at every STD_STRIDE-th row, and at every row of a stretch where the straight line
@@ -177,6 +200,8 @@ def _log_stick(
 ) -> None:
     import rerun as rr
 
+    step = series_step(len(t))
+    t, seg = np.asarray(t)[::step], np.asarray(seg)[::step]
     pts = stick_points(seg, {k: v * height_m for k, v in SEGMENT_FRACTIONS.items()})
     # an (N, 5, 3) array takes rerun's numpy path: one strip per row, ~100x faster than a list of N strips
     rec.send_columns(entity, indexes=_time(rr, t), columns=rr.LineStrips3D.columns(strips=pts))
@@ -228,7 +253,9 @@ def log_vhc(rec: Any, phases: Sequence[VhcPhaseSeries]) -> None:
                 strips.append(np.stack([grid, np.polynomial.polynomial.polyval(grid, coef)], axis=1))
                 labels.append(p.label)
         if pts:
-            rec.log(paths.vhc_data(coord), rr.Points2D(np.concatenate(pts), radii=0.004), static=True)
+            every = np.concatenate(pts)
+            every = every[:: series_step(len(every))]
+            rec.log(paths.vhc_data(coord), rr.Points2D(every, radii=0.004), static=True)
         if strips:
             rec.log(paths.vhc_fit(coord), rr.LineStrips2D(strips, labels=labels, radii=0.003), static=True)
 
