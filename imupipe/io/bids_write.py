@@ -14,7 +14,6 @@ reads back with :func:`imupipe.io.bids_read.read_motion_tsv`.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -26,7 +25,7 @@ import pandas as pd
 
 from imupipe import __version__
 from imupipe.errors import ImupipeError
-from imupipe.io.atomic import write_json, write_text
+from imupipe.io.atomic import atomic_path, write_json, write_text
 from imupipe.io.bids_read import MotionChannel
 from imupipe.io.streams import SyncedTrial
 
@@ -85,6 +84,10 @@ def derivative_channels(
     return out
 
 
+#: Rows pandas formats at a time into ``*_motion.tsv`` (a block of 24 channels is ~3 MB of text).
+_ROWS_PER_BLOCK = 10_000
+
+
 def _label(value: str, what: str) -> str:
     if not value or not value.isalnum():
         raise ImupipeError(f"Motion-BIDS: the {what} label must be letters and digits, got {value!r}")
@@ -140,9 +143,6 @@ def write_motion_bids(
     sub, task, tracksys = _label(subject, "subject"), _label(task, "task"), _label(tracksys, "tracksys")
     folder = Path(root) / f"sub-{sub}" / "motion"
     stem = f"sub-{sub}_task-{task}_tracksys-{tracksys}"
-    buf = io.StringIO()
-    pd.DataFrame(columns).to_csv(buf, sep="\t", header=False, index=False, na_rep="n/a", float_format=float_format,
-                                 lineterminator="\n")  # fmt: skip
     every = [MotionChannel("latency", "LATENCY", "n/a", "n/a", "s"), *(ch for ch, _ in channels)]
     table = "\t".join(_CHANNEL_COLUMNS) + "\n"
     table += "".join("\t".join((c.name, c.component, c.type, c.tracked_point, c.units)) + "\n" for c in every)
@@ -169,7 +169,11 @@ def write_motion_bids(
     else:
         description |= {"DatasetType": "raw", "GeneratedBy": [{"Name": "imupipe", "Version": __version__}]}
     motion = folder / f"{stem}_motion.tsv"
-    write_text(motion, buf.getvalue())
+    # written by pandas in row blocks straight into the temporary file: the table as one string (and its
+    # encoded copy) held ~0.4 GB at 60 minutes (24 channels, 360 000 rows); the same bytes
+    with atomic_path(motion) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        pd.DataFrame(columns).to_csv(fh, sep="\t", header=False, index=False, na_rep="n/a", float_format=float_format,
+                                     lineterminator="\n", chunksize=_ROWS_PER_BLOCK)  # fmt: skip
     write_text(folder / f"{stem}_channels.tsv", table)
     write_text(folder / f"{stem}_motion.json", json.dumps(meta, indent=2, allow_nan=False) + "\n")
     write_json(Path(root) / "dataset_description.json", description)
