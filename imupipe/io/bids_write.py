@@ -21,7 +21,6 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from imupipe import __version__
 from imupipe.errors import ImupipeError
@@ -84,8 +83,24 @@ def derivative_channels(
     return out
 
 
-#: Rows pandas formats at a time into ``*_motion.tsv`` (a block of 24 channels is ~3 MB of text).
+#: Rows formatted at a time into ``*_motion.tsv`` (a block of 24 channels is ~3 MB of text).
 _ROWS_PER_BLOCK = 10_000
+
+
+def tsv_block(columns: Sequence[np.ndarray], float_format: str, na_rep: str) -> str:
+    """Rows of equal-length float columns as tab-separated text, one ``\\n``-ended line a row: every value
+    ``float_format % value``, NaN as ``na_rep``. The bytes pandas' ``to_csv(sep="\\t", header=False,
+    index=False, float_format=..., na_rep=...)`` writes (tested), ~4x faster: pandas formats value by value
+    through several Python calls (1.5 million values in a 10-minute trial's derivative: 2.9 s against 0.75 s).
+    """
+    cells = []
+    for col in columns:
+        arr = np.asarray(col, dtype=float)
+        text = [float_format % v for v in arr.tolist()]
+        for i in np.flatnonzero(np.isnan(arr)).tolist():
+            text[i] = na_rep
+        cells.append(text)
+    return "".join(["\t".join(row) + "\n" for row in zip(*cells, strict=True)])
 
 
 def _label(value: str, what: str) -> str:
@@ -169,11 +184,12 @@ def write_motion_bids(
     else:
         description |= {"DatasetType": "raw", "GeneratedBy": [{"Name": "imupipe", "Version": __version__}]}
     motion = folder / f"{stem}_motion.tsv"
-    # written by pandas in row blocks straight into the temporary file: the table as one string (and its
-    # encoded copy) held ~0.4 GB at 60 minutes (24 channels, 360 000 rows); the same bytes
+    # in row blocks straight into the temporary file: the table as one string (and its encoded copy) held
+    # ~0.4 GB at 60 minutes (24 channels, 360 000 rows)
+    values = list(columns.values())
     with atomic_path(motion) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
-        pd.DataFrame(columns).to_csv(fh, sep="\t", header=False, index=False, na_rep="n/a", float_format=float_format,
-                                     lineterminator="\n", chunksize=_ROWS_PER_BLOCK)  # fmt: skip
+        for start in range(0, t.size, _ROWS_PER_BLOCK):
+            fh.write(tsv_block([v[start : start + _ROWS_PER_BLOCK] for v in values], float_format, "n/a"))
     write_text(folder / f"{stem}_channels.tsv", table)
     write_text(folder / f"{stem}_motion.json", json.dumps(meta, indent=2, allow_nan=False) + "\n")
     write_json(Path(root) / "dataset_description.json", description)

@@ -3,18 +3,21 @@ file), and the derivative imupipe writes beside the OpenSim files, read back."""
 
 from __future__ import annotations
 
+import io
 import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
 import pytest
+from hypothesis import given
+from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 from xsens_fixture_paths import PAIR_PREFIX, one_line
 
 from imupipe.errors import ImupipeError, InputFormatError
 from imupipe.io.bids_read import MotionChannel, find_motion_tsv, read_bids_records, read_motion_tsv
-from imupipe.io.bids_write import DERIVATIVE_FOLDER, write_motion_bids, write_results_derivative
+from imupipe.io.bids_write import DERIVATIVE_FOLDER, tsv_block, write_motion_bids, write_results_derivative
 from imupipe.io.opensense import read_orientations_sto
 from imupipe.io.recording import read_recording, recording_files
 
@@ -169,3 +172,23 @@ def test_recording_files_include_the_sidecars_and_a_prefix_trial(tmp_path):
     ]
     exports = recording_files(PAIR_PREFIX)
     assert [p.name[-12:] for p in exports] == ["00B421AF.txt", "00B4227B.txt"]
+
+
+_FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64) | st.sampled_from([0.0, -0.0, 1e-5, 1e16])
+
+
+@given(
+    st.integers(1, 6).flatmap(
+        lambda k: st.lists(st.lists(_FLOATS, min_size=k, max_size=k), min_size=1, max_size=40)
+    ),
+    st.sampled_from(["%.12g", "%.17g", "%.3f"]),
+)
+def test_the_tsv_block_is_what_pandas_writes(rows: list[list[float]], float_format: str) -> None:
+    """The motion.tsv writer's formatting against pandas' to_csv, the writer it replaced (issue 15: ~4x faster)."""
+    table = np.array(rows, dtype=float)
+    columns = [table[:, j] for j in range(table.shape[1])]
+    buf = io.StringIO()
+    pd.DataFrame({f"c{j}": c for j, c in enumerate(columns)}).to_csv(
+        buf, sep="\t", header=False, index=False, na_rep="n/a", float_format=float_format, lineterminator="\n"
+    )
+    assert tsv_block(columns, float_format, "n/a") == buf.getvalue()
