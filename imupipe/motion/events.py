@@ -32,6 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -216,10 +217,6 @@ def seat_height(hip_z_m: np.ndarray, run: tuple[int, int]) -> float:
     return float(np.nanmedian(seg)) if np.isfinite(seg).any() else float("nan")
 
 
-def _samples(duration_s: float, time_s: np.ndarray) -> int:
-    return max(1, int(round(duration_s / _dt(time_s))))
-
-
 def _seat_off(
     sig: Signals, ref: tuple[int, int], z_ref: float, i_fe: int, p: PhaseParams
 ) -> tuple[int, float]:
@@ -254,10 +251,38 @@ class Context:
     runs: list[tuple[int, int]]
     p: PhaseParams
 
+    @cached_property
+    def dt_s(self) -> float:
+        """The median sample interval [s] (once: a median over the whole recording per transition made the
+        events of a 60-minute trial's 600 transitions cost seconds)."""
+        return _dt(self.sig.time_s)
+
     @property
     def dwell(self) -> int:
         """``seat_dwell_s`` in samples."""
-        return max(1, int(round(self.p.seat_dwell_s / _dt(self.sig.time_s))))
+        return max(1, int(round(self.p.seat_dwell_s / self.dt_s)))
+
+    def samples(self, duration_s: float) -> int:
+        """``duration_s`` [s] in samples (at least 1)."""
+        return max(1, int(round(duration_s / self.dt_s)))
+
+    @cached_property
+    def onset_rate(self) -> tuple[np.ndarray, float, str]:
+        """The rate a rise's first movement is found in, smoothed over ``onset_window_s``, its noise [rad/s] and
+        the method name: the trunk's forward rate, else the shank's, else the legs' speed (the same for every
+        rise: computed once)."""
+        sig, p = self.sig, self.p
+        if np.isfinite(sig.trunk_rate_rad_s).any():
+            u, noise = np.clip(sig.trunk_rate_rad_s, 0.0, None), sig.trunk_noise_rad_s
+            method = "onset_trunk"
+        elif np.isfinite(sig.shank_rate_rad_s).any():
+            u, noise = np.clip(sig.shank_rate_rad_s, 0.0, None), sig.shank_noise_rad_s
+            method = "onset_shank"
+        else:
+            u, noise = sig.posture.speed_rad_s, sig.legs_noise_rad_s
+            method = "onset_legs"
+        width = max(1, int(round(p.onset_window_s / self.dt_s)))
+        return moving_average(u, width), noise, method
 
 
 def rise_events(ctx: Context, core: Core, floor: int, limit: int) -> RiseEvents:
@@ -277,25 +302,15 @@ def rise_events(ctx: Context, core: Core, floor: int, limit: int) -> RiseEvents:
     if anchor < 0 and np.isfinite(sig.shank_rate_rad_s).any():  # the shank's forward peak: after seat-off
         anchor = zero_down_last(sig.shank_rate_rad_s, max(0, floor - 1), core.last)
     anchor = anchor if anchor >= 0 else core.first
-    if np.isfinite(sig.trunk_rate_rad_s).any():
-        u, noise = np.clip(sig.trunk_rate_rad_s, 0.0, None), sig.trunk_noise_rad_s
-        methods["trunk_flexion_start"] = "onset_trunk"
-    elif np.isfinite(sig.shank_rate_rad_s).any():
-        u, noise = np.clip(sig.shank_rate_rad_s, 0.0, None), sig.shank_noise_rad_s
-        methods["trunk_flexion_start"] = "onset_shank"
-    else:
-        u, noise = sig.posture.speed_rad_s, sig.legs_noise_rad_s
-        methods["trunk_flexion_start"] = "onset_legs"
-    width = max(1, int(round(p.onset_window_s / float(np.median(np.diff(t))))))
-    u = moving_average(u, width)
+    u, noise, methods["trunk_flexion_start"] = ctx.onset_rate
     threshold = max(p.low_k * noise, p.low_floor_rad_s)
-    reach = int(round(p.max_onset_shift_s / float(np.median(np.diff(t)))))
+    reach = int(round(p.max_onset_shift_s / ctx.dt_s))
     i_on = onset_before(u, sig.labels, floor, anchor, threshold, 2.0 * noise, reach)
     before = sig.labels[max(floor, i_on - reach) : i_on]
     rest = np.flatnonzero(before == REST)
     if rest.size:  # a rest just before: the motion's refined edge is the first movement of any coordinate
         i_on = i_on - before.size + int(rest[-1]) + 1
-    near = (max(ref[0], i_on - _samples(p.seat_reference_s, t)), min(ref[1], i_on - 1))
+    near = (max(ref[0], i_on - ctx.samples(p.seat_reference_s)), min(ref[1], i_on - 1))
     if (
         np.isfinite(z_ref) and near[1] - near[0] + 1 >= dwell
     ):  # the seat's height just before the first movement
@@ -325,7 +340,7 @@ def sit_events(ctx: Context, core: Core, floor: int, limit: int) -> SitEvents:
     i_end = i_from + int(rest[0]) - 1 if rest.size else limit
     methods["sit_end"] = "rest" if rest.size else "next_rise"
     i_end = max(i_end, i_from)
-    near = (i_end + 1, min(ref[1], i_end + _samples(p.seat_reference_s, t)))
+    near = (i_end + 1, min(ref[1], i_end + ctx.samples(p.seat_reference_s)))
     if rest.size and np.isfinite(z_ref) and near[1] - near[0] + 1 >= dwell:  # the seat's height once settled
         z_ref = seat_height(sig.hip_z_m, near)
         i_son, t_son = _seat_on(sig, ref, z_ref, i_ds, core, p)
