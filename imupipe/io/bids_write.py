@@ -186,10 +186,12 @@ def write_motion_bids(
     motion = folder / f"{stem}_motion.tsv"
     # in row blocks straight into the temporary file: the table as one string (and its encoded copy) held
     # ~0.4 GB at 60 minutes (24 channels, 360 000 rows)
-    values = list(columns.values())
+    channel_values = list(columns.values())
     with atomic_path(motion) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
         for start in range(0, t.size, _ROWS_PER_BLOCK):
-            fh.write(tsv_block([v[start : start + _ROWS_PER_BLOCK] for v in values], float_format, "n/a"))
+            fh.write(
+                tsv_block([v[start : start + _ROWS_PER_BLOCK] for v in channel_values], float_format, "n/a")
+            )
     write_text(folder / f"{stem}_channels.tsv", table)
     write_text(folder / f"{stem}_motion.json", json.dumps(meta, indent=2, allow_nan=False) + "\n")
     write_json(Path(root) / "dataset_description.json", description)
