@@ -144,16 +144,11 @@ def synthesise_controller(problem: ControllerProblem) -> TransverseController:
     period = system.period_s
     start = time.perf_counter()
     riccati: PeriodicRiccatiSolution | FiniteHorizonRiccatiSolution
-    # A(t), B(t) a batch of times at a time (TransverseSystem.matrices_batch: the same eq. 4.61-4.64 to ~1e-14
-    # relative, ~3x cheaper per time than one scalar evaluation after another)
-    a_of_t, b_of_t = system.batch_coefficients()
     if problem.kind == "periodic":
-        lqr: LQRProblem = PeriodicLQRProblem(
-            a_of_t, b_of_t, problem.Q, problem.R, vectorised=True, period=period
-        )
+        lqr: LQRProblem = PeriodicLQRProblem(system.A, system.B, problem.Q, problem.R, period=period)
         riccati = solve_periodic_riccati(lqr, tol=problem.tol)  # type: ignore[arg-type]
     else:
-        lqr = LQRProblem(a_of_t, b_of_t, problem.Q, problem.R, vectorised=True)
+        lqr = LQRProblem(system.A, system.B, problem.Q, problem.R)
         riccati = solve_finite_horizon_riccati(
             lqr, problem.terminal_weight, t0=0.0, tf=period, tol=problem.tol
         )
