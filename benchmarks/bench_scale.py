@@ -178,7 +178,7 @@ def fusion_vs_imufusion(config: Path, repeats: int) -> dict[str, Any]:
     samples = trial.n_samples * len(trial.sensors)
 
     def stage(out: Path) -> None:
-        result = _02_fusion.run({"ingest": trial}, cfg, out)
+        result = _02_fusion.run(_02_fusion.FusionInputs(ingest=trial), cfg, out)
         rec = new_recording("bench-scale")
         _02_fusion.log(rec, result.artifact, cfg)
         save_recording(rec, out / "fusion.rrd")
@@ -414,6 +414,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 f"(target >= 1.6); byte-identical {batch_['same']} {batch_['diffs']}",
                 flush=True,
             )
+        (root / "bench_scale.json").write_text(
+            json.dumps({"chains": chains, "samples": samples, "fusion": fusion, "batch": batch_}, default=str)
+        )
         text = report(chains, samples, fusion, batch_)
         print(text)
         if not args.no_write:

@@ -18,6 +18,7 @@ from imupipe.errors import ConfigError
 from imupipe.pipeline.params import params_from
 from imupipe.quality import QualityParams
 from imupipe.report.markdown import _section_quality
+from imupipe.report.summaries import FusionSummary
 from imupipe.synth import SynthConfig, generate_trial, write_trial
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -84,7 +85,15 @@ def test_refuse_false_goes_on_with_the_warning_in_summary_and_report(
     assert fusion["quality"]["refusals"] == 0 and fusion["quality"]["warnings"] == len(fusion["warnings"])
     thigh = fusion["quality"]["sensors"][THIGH]["gyro_gravity"]
     assert thigh["explained_by"] == f"{column[-1].lower()} axis reversed"
-    section = "\n".join(_section_quality(fusion))
+    typed = (
+        FusionSummary(  # the report reads the stage's summary object (issue 16), rebuilt from summary.json
+            sensor_stats=fusion["sensors"],
+            mode=fusion["headline"]["mode"],
+            quality=fusion["quality"],
+            quality_warnings=tuple(fusion["warnings"]),
+        )
+    )
+    section = "\n".join(_section_quality(typed))
     assert "## Data quality" in section and f"- warning: sensor {THIGH} (thigh)" in section
 
 
