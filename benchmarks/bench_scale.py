@@ -247,33 +247,19 @@ def batch(root: Path) -> dict[str, Any]:
     configs = [make_trial(root, 10, seed)[1] for seed in range(8)]
     bench_batch._batch(configs[:1], root / "batch_warmup", 1)
     capacity = bench_batch.parallel_capacity()
-    c0 = _children_cpu_s()
     t1, one = bench_batch._batch(configs, root / "batch_j1", 1)
-    c1 = _children_cpu_s()
     t2, two = bench_batch._batch(configs, root / "batch_j2", 2)
-    c2 = _children_cpu_s()
     same, diffs = _same_results(root / "batch_j1", root / "batch_j2")
     return {
         "j1_s": t1,
         "j2_s": t2,
         "ratio": t1 / t2,
-        "j1_cpu_s": c1 - c0,
-        "j2_cpu_s": c2 - c1,
         "same": same,
         "diffs": diffs[:10],
         "capacity": capacity,
         "others_s": [one["others_s"], two["others_s"]],
         "stolen_s": [one["stolen_s"], two["stolen_s"]],
     }
-
-
-def _children_cpu_s() -> float:
-    """CPU time (user + system) of every finished child process of this one and of their own waited-for
-    children (the batch's workers, through the forkserver) [s]."""
-    import resource
-
-    r = resource.getrusage(resource.RUSAGE_CHILDREN)
-    return r.ru_utime + r.ru_stime
 
 
 def _exponent(a: float, b: float, na: float, nb: float) -> float:
@@ -359,10 +345,7 @@ def report(
             "",
             f"`-j 1` {batch_['j1_s']:.1f} s, `-j 2` {batch_['j2_s']:.1f} s: **ratio {batch_['ratio']:.2f}** (target >= 1.6); "
             f"result files byte-identical: {batch_['same']}; parallel capacity measured before: {batch_['capacity']:.2f} "
-            f"cores; CPU used by other processes during the batches: {batch_['others_s'][0]:.0f} s, {batch_['others_s'][1]:.0f} s. "
-            f"CPU time of the batch itself (every process of it): `-j 1` {batch_['j1_cpu_s']:.1f} s, `-j 2` "
-            f"{batch_['j2_cpu_s']:.1f} s (about equal: `-j 2` adds no work; on two idle cores its wall time "
-            f"would be about half its CPU time plus the serial start, the forkserver's imports).",
+            f"cores; CPU used by other processes during the batches: {batch_['others_s'][0]:.0f} s, {batch_['others_s'][1]:.0f} s.",
         ]
     return "\n".join(out) + "\n"
 
