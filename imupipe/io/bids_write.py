@@ -14,7 +14,6 @@ reads back with :func:`imupipe.io.bids_read.read_motion_tsv`.
 
 from __future__ import annotations
 
-import io
 import json
 import math
 import os
@@ -22,11 +21,10 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from imupipe import __version__
 from imupipe.errors import ImupipeError
-from imupipe.io.atomic import write_json, write_text
+from imupipe.io.atomic import atomic_path, write_json, write_text
 from imupipe.io.bids_read import MotionChannel
 from imupipe.io.streams import SyncedTrial
 
@@ -85,6 +83,26 @@ def derivative_channels(
     return out
 
 
+#: Rows formatted at a time into ``*_motion.tsv`` (a block of 24 channels is ~3 MB of text).
+_ROWS_PER_BLOCK = 10_000
+
+
+def tsv_block(columns: Sequence[np.ndarray], float_format: str, na_rep: str) -> str:
+    r"""Rows of equal-length float columns as tab-separated text, one ``\n``-ended line a row: every value
+    ``float_format % value``, NaN as ``na_rep``. The bytes pandas' ``to_csv(sep="\t", header=False,
+    index=False, float_format=..., na_rep=...)`` writes (tested), ~4x faster: pandas formats value by value
+    through several Python calls (1.5 million values in a 10-minute trial's derivative: 2.9 s against 0.75 s).
+    """
+    cells = []
+    for col in columns:
+        arr = np.asarray(col, dtype=float)
+        text = [float_format % v for v in arr.tolist()]
+        for i in np.flatnonzero(np.isnan(arr)).tolist():
+            text[i] = na_rep
+        cells.append(text)
+    return "".join(["\t".join(row) + "\n" for row in zip(*cells, strict=True)])
+
+
 def _label(value: str, what: str) -> str:
     if not value or not value.isalnum():
         raise ImupipeError(f"Motion-BIDS: the {what} label must be letters and digits, got {value!r}")
@@ -140,9 +158,6 @@ def write_motion_bids(
     sub, task, tracksys = _label(subject, "subject"), _label(task, "task"), _label(tracksys, "tracksys")
     folder = Path(root) / f"sub-{sub}" / "motion"
     stem = f"sub-{sub}_task-{task}_tracksys-{tracksys}"
-    buf = io.StringIO()
-    pd.DataFrame(columns).to_csv(buf, sep="\t", header=False, index=False, na_rep="n/a", float_format=float_format,
-                                 lineterminator="\n")  # fmt: skip
     every = [MotionChannel("latency", "LATENCY", "n/a", "n/a", "s"), *(ch for ch, _ in channels)]
     table = "\t".join(_CHANNEL_COLUMNS) + "\n"
     table += "".join("\t".join((c.name, c.component, c.type, c.tracked_point, c.units)) + "\n" for c in every)
@@ -169,7 +184,14 @@ def write_motion_bids(
     else:
         description |= {"DatasetType": "raw", "GeneratedBy": [{"Name": "imupipe", "Version": __version__}]}
     motion = folder / f"{stem}_motion.tsv"
-    write_text(motion, buf.getvalue())
+    # in row blocks straight into the temporary file: the table as one string (and its encoded copy) held
+    # ~0.4 GB at 60 minutes (24 channels, 360 000 rows)
+    channel_values = list(columns.values())
+    with atomic_path(motion) as tmp, open(tmp, "w", encoding="utf-8", newline="") as fh:
+        for start in range(0, t.size, _ROWS_PER_BLOCK):
+            fh.write(
+                tsv_block([v[start : start + _ROWS_PER_BLOCK] for v in channel_values], float_format, "n/a")
+            )
     write_text(folder / f"{stem}_channels.tsv", table)
     write_text(folder / f"{stem}_motion.json", json.dumps(meta, indent=2, allow_nan=False) + "\n")
     write_json(Path(root) / "dataset_description.json", description)
