@@ -35,6 +35,7 @@ import importlib.util
 import json
 import math
 import os
+import shutil
 import statistics
 import subprocess
 import sys
@@ -245,6 +246,8 @@ def _same_results(a: Path, b: Path) -> tuple[bool, list[str]]:
 def batch(root: Path) -> dict[str, Any]:
     bench_batch = _load("bench_batch")
     configs = [make_trial(root, 10, seed)[1] for seed in range(8)]
+    for name in ("batch_warmup", "batch_j1", "batch_j2"):  # a kept folder's stage caches would time nothing
+        shutil.rmtree(root / name, ignore_errors=True)
     bench_batch._batch(configs[:1], root / "batch_warmup", 1)
     capacity = bench_batch.parallel_capacity()
     t1, one = bench_batch._batch(configs, root / "batch_j1", 1)
