@@ -202,7 +202,7 @@ def read_motion_tsv(path: str | os.PathLike[str]) -> MotionRecording:
     h, warnings = drop_cut_last_line(p, raw, h, InputFormatError)
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise InputFormatError(f"{p}: no data rows")
-    fast = read_block_fast(raw, h)
+    fast = read_block_fast(raw, h, path=p)
     if fast is not None and all(fast[n].dtype.kind in "fiu" for n in names):
         values = fast.to_numpy(dtype=np.float64)
         return MotionRecording(p, channels, values, rate, sidecar, LineNumbers(raw, h), tuple(warnings))

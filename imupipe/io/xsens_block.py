@@ -262,7 +262,12 @@ def read_with_pandas(p: Path, raw: bytes, h: ExportHeader) -> tuple[dict[str, np
 
 
 def read_block_fast(
-    raw: FileBytes, h: ExportHeader, *, decimal: str = ".", usecols: Sequence[str] | None = None
+    raw: FileBytes,
+    h: ExportHeader,
+    *,
+    decimal: str = ".",
+    usecols: Sequence[str] | None = None,
+    path: Path | None = None,
 ) -> pd.DataFrame | None:
     """Every column of the data block as pandas parses it (its own NA set, inferred types), when the parse proves
     the block well formed; None otherwise (the caller then checks each line and names the bad one).
@@ -271,14 +276,22 @@ def read_block_fast(
     (columns - 1) per row only when no row has fewer. A trailing delimiter (an extra empty field, as old exports
     write) is allowed when the first row has one; the extra column must then be empty throughout. ``usecols``:
     only these columns are converted to numbers (every row is still split into all its fields, so the proof
-    holds); a vendor table often carries channels no sensor uses (force plates, EMG).
+    holds; used only when the bytes are parsed from memory); a vendor table often carries channels no sensor uses
+    (force plates, EMG). ``path``: the file ``raw``
+    was read from; when the block runs to its end and the file is not compressed, pandas reads the file itself
+    (skipping the header's lines), which its C reader does 1.5-1.7x faster than from the bytes in memory (the
+    proof still counts the delimiters of ``raw``).
     """
     head = bytes(raw[h.data_start : min(h.data_start + (1 << 16), h.data_end)])
     first = next((line.rstrip(b"\r") for line in head.split(b"\n") if line.strip()), b"")
     sep = h.delimiter.encode()
     trailing = first.endswith(sep) and first.count(sep) == len(h.names)
     names = list(h.names) + (["__trailing__"] if trailing else [])
-    if isinstance(raw, bytes) and h.data_end == len(raw):
+    skiprows = 0
+    source: io.BytesIO | str
+    if path is not None and h.data_end == len(raw) and _plain_file_of(path, len(raw)):
+        source, skiprows = str(path), bytes(raw[: h.data_start]).count(b"\n")
+    elif isinstance(raw, bytes) and h.data_end == len(raw):
         source = io.BytesIO(raw)  # shares the bytes: no copy of the block
         source.seek(h.data_start)
     else:
@@ -286,6 +299,7 @@ def read_block_fast(
     try:
         frame = pd.read_csv(
             source,
+            skiprows=skiprows,
             sep=h.delimiter,
             decimal=decimal,
             header=None,
@@ -294,7 +308,10 @@ def read_block_fast(
             skip_blank_lines=True,
             skipinitialspace=f"{h.delimiter} ".encode() in head,
             engine="c",
-            usecols=None if usecols is None else [*usecols, *(["__trailing__"] if trailing else [])],
+            # measured: with pandas reading the file, usecols makes the parse 2x slower; from memory, 5 % faster
+            usecols=None
+            if usecols is None or isinstance(source, str)
+            else [*usecols, *(["__trailing__"] if trailing else [])],
         )
     except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
         return None
@@ -307,6 +324,14 @@ def read_block_fast(
             return None
         frame = frame.drop(columns="__trailing__")
     return frame
+
+
+def _plain_file_of(path: Path, size: int) -> bool:
+    """True when ``path`` is an uncompressed file of ``size`` bytes (the bytes a reader holds are the file's)."""
+    try:
+        return not path.name.lower().endswith(".gz") and path.stat().st_size == size
+    except OSError:
+        return False
 
 
 def drop_cut_last_line(
