@@ -172,7 +172,7 @@ def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
     h, warnings = drop_cut_last_line(p, raw, h, InputFormatError)
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise InputFormatError(f"{p}: no data rows after the column names (line {names_line})")
-    fast = read_block_fast(raw, h, decimal=layout.decimal, usecols=wanted, path=p)
+    fast = read_block_fast(raw, h, decimal=layout.decimal, path=p)
     if fast is not None and all(fast[c].dtype.kind in "fiu" for c in wanted):
         values = {c: fast[c].to_numpy(dtype=np.float64) for c in wanted}
         return _Parsed(p, tuple(names), delimiter, values, LineNumbers(raw, h), tuple(warnings))

@@ -12,7 +12,6 @@ import csv
 import dataclasses
 import io
 import re
-from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -266,7 +265,6 @@ def read_block_fast(
     h: ExportHeader,
     *,
     decimal: str = ".",
-    usecols: Sequence[str] | None = None,
     path: Path | None = None,
 ) -> pd.DataFrame | None:
     """Every column of the data block as pandas parses it (its own NA set, inferred types), when the parse proves
@@ -274,13 +272,11 @@ def read_block_fast(
 
     Proof: pandas refuses a row with more fields than columns, and the delimiter count of the block equals
     (columns - 1) per row only when no row has fewer. A trailing delimiter (an extra empty field, as old exports
-    write) is allowed when the first row has one; the extra column must then be empty throughout. ``usecols``:
-    only these columns are converted to numbers (every row is still split into all its fields, so the proof
-    holds; used only when the bytes are parsed from memory); a vendor table often carries channels no sensor uses
-    (force plates, EMG). ``path``: the file ``raw``
-    was read from; when the block runs to its end and the file is not compressed, pandas reads the file itself
-    (skipping the header's lines), which its C reader does 1.5-1.7x faster than from the bytes in memory (the
-    proof still counts the delimiters of ``raw``).
+    write) is allowed when the first row has one; the extra column must then be empty throughout.
+
+    ``path``: the file ``raw`` was read from. When the block runs to its end and the file is not compressed,
+    pandas reads the file itself (skipping the header's lines): its C reader parses a path 1.5-1.7x faster than
+    the same bytes from memory. The proof still counts the delimiters of ``raw``.
     """
     head = bytes(raw[h.data_start : min(h.data_start + (1 << 16), h.data_end)])
     first = next((line.rstrip(b"\r") for line in head.split(b"\n") if line.strip()), b"")
@@ -308,10 +304,6 @@ def read_block_fast(
             skip_blank_lines=True,
             skipinitialspace=f"{h.delimiter} ".encode() in head,
             engine="c",
-            # measured: with pandas reading the file, usecols makes the parse 2x slower; from memory, 5 % faster
-            usecols=None
-            if usecols is None or isinstance(source, str)
-            else [*usecols, *(["__trailing__"] if trailing else [])],
         )
     except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
         return None
