@@ -14,6 +14,13 @@ joints (:mod:`imupipe.motion.combination`), named ``"combination"``, if it is mo
 theta is made monotone within its uncertainty by weighted isotonic regression, and the departure from the
 measured theta is reported. ``GeneratorChoice.weights`` gives theta over the joints (``theta = w^T q``), which
 the VHC fit and the controller keep.
+
+A sit-down that overshoots (the thigh turns past its seated angle after the landing and settles back) reverses
+every coordinate at its end. When no coordinate is monotonic enough over the whole phases, a coordinate whose
+only motion reversal in a phase is the trailing one after the sit-down's seat-on is scored on the phase's
+monotone core, cut at its turn (:mod:`imupipe.motion.trim`); among those the constraint residual ranks as above,
+and only when none qualifies does ``"auto"`` take the combination. ``PhaseGenerator.start_index..end_index``
+is then the core (what the VHC fit and the controller use) and ``PhaseGenerator.trimmed`` the part cut off.
 """
 
 from __future__ import annotations
@@ -29,6 +36,7 @@ from imupipe.conventions import JOINTS, joint_weights
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.combination import most_monotone_combination
 from imupipe.motion.monotone import MonotoneTheta, PhaseLike, ReversalSpan, monotone_theta, reversal_spans
+from imupipe.motion.trim import Trim, trailing_turn
 
 #: Name of the generator that is the most monotone combination of the joints (``GeneratorChoice.weights``).
 COMBINATION = "combination"
@@ -86,15 +94,18 @@ class CandidateScore:
 
 @dataclass(frozen=True)
 class PhaseGenerator:
-    """The generator over one phase: samples ``start_index..end_index`` (inclusive), scores of every
-    candidate, and the chosen theta made monotone (``theta.theta_rad`` has end - start + 1 samples, NaN
-    where the measured theta was NaN)."""
+    """The generator over one phase: samples ``start_index..end_index`` (inclusive; the phase's monotone core
+    when ``trimmed``), scores of every candidate (the chosen one's over the core), and the chosen theta made
+    monotone (``theta.theta_rad`` has end - start + 1 samples, NaN where the measured theta was NaN).
+    ``trimmed``: the part of the phase cut off after the generator's turn (:mod:`imupipe.motion.trim`), None
+    when the generator is monotone over the whole phase."""
 
     kind: str
     start_index: int
     end_index: int
     scores: dict[str, CandidateScore]
     theta: MonotoneTheta
+    trimmed: Trim | None = None
 
 
 @dataclass(frozen=True)
@@ -123,6 +134,7 @@ class GeneratorChoice:
             "phases": [
                 {
                     "kind": p.kind,
+                    "trimmed": p.trimmed.to_json() if p.trimmed is not None else None,
                     "max_departure_rad": p.theta.max_departure_rad,
                     "rms_departure_rad": p.theta.rms_departure_rad,
                     "max_departure_sigma": p.theta.max_departure_sigma,
@@ -131,6 +143,10 @@ class GeneratorChoice:
                 for p in self.phases
             ],
         }
+
+    def phase_trims(self) -> list[dict[str, Any] | None]:
+        """Per phase in order, its trimmed part as JSON (:meth:`Trim.to_json`), None where nothing was cut."""
+        return [p.trimmed.to_json() if p.trimmed is not None else None for p in self.phases]
 
 
 def score_candidate(
@@ -213,31 +229,61 @@ def choose_generator(
         sl = slice(ph.start_index, ph.end_index + 1)
         per_phase.append({n: score_candidate(n, t[sl], qa[n][sl], sd[n][sl], p) for n in names})
     good = [n for n in names if all(sc[n].monotonic for sc in per_phase)]
+    trims: list[dict[str, Trim]] = [{} for _ in phases]
+    if not good:  # the phases' monotone cores: sit-downs that overshoot, cut at the generator's turn
+        per_phase, trims = _cores(names, t, qa, sd, phases, per_phase, p)
+        good = [n for n in names if all(sc[n].monotonic for sc in per_phase)]
     if not good:
         single = _no_generator_message(names, phases, per_phase, p)
         if generator == "auto":
             return _combination_choice(t, q, q_std, phases, p, single)
         raise MotionGeneratorError(single)
+    ends = {n: [tr[n].start_index if n in tr else ph.end_index for ph, tr in zip(phases, trims, strict=True)]
+            for n in good}  # fmt: skip
     if len(good) > 1:
-        resid = {n: _constraint_residual(n, t, qa_all, sd[n], phases, per_phase, p) for n in good}
+        resid = {n: _constraint_residual(n, t, qa_all, sd[n], phases, ends[n], per_phase, p) for n in good}
         name = min(good, key=lambda n: (resid[n], -min(sc[n].snr for sc in per_phase)))
     else:
         name, resid = good[0], {}
     out = []
-    for ph, sc in zip(phases, per_phase, strict=True):
-        sl = slice(ph.start_index, ph.end_index + 1)
-        out.append(
-            PhaseGenerator(
-                ph.kind,
-                ph.start_index,
-                ph.end_index,
-                sc,
-                _monotone_with_nan(qa[name][sl], sd[name][sl], sc[name].increasing, p),
-            )
-        )
+    for ph, sc, tr, end in zip(phases, per_phase, trims, ends[name], strict=True):
+        sl = slice(ph.start_index, end + 1)
+        mono = _monotone_with_nan(qa[name][sl], sd[name][sl], sc[name].increasing, p)
+        out.append(PhaseGenerator(ph.kind, ph.start_index, end, sc, mono, tr.get(name)))
     return GeneratorChoice(
         name, tuple(out), {n: float(r) for n, r in resid.items()}, coordinate_weights(name)
     )
+
+
+def _cores(
+    names: list[str],
+    t: np.ndarray,
+    qa: dict[str, np.ndarray],
+    sd: dict[str, np.ndarray],
+    phases: Sequence[PhaseLike],
+    per_phase: list[dict[str, CandidateScore]],
+    p: GeneratorParams,
+) -> tuple[list[dict[str, CandidateScore]], list[dict[str, Trim]]]:
+    """Per phase, each candidate's score over its monotone core where its trailing reversal after the landing
+    may be trimmed (:func:`imupipe.motion.trim.trailing_turn`) and the core is monotonic enough, else its score
+    over the whole phase; and the trims made, per phase ``{name: Trim}``."""
+    scores: list[dict[str, CandidateScore]] = []
+    trims: list[dict[str, Trim]] = []
+    for ph, sc in zip(phases, per_phase, strict=True):
+        here, cut = dict(sc), {}
+        for n in names:
+            if sc[n].monotonic:
+                continue
+            trim = trailing_turn(n, t, qa[n], sc[n].spans, ph)
+            if trim is None:
+                continue
+            sl = slice(ph.start_index, trim.start_index + 1)
+            core = score_candidate(n, t[sl], qa[n][sl], sd[n][sl], p)
+            if core.monotonic and core.increasing == sc[n].increasing:
+                here[n], cut[n] = core, trim
+        scores.append(here)
+        trims.append(cut)
+    return scores, trims
 
 
 def _combination_choice(
@@ -306,13 +352,15 @@ def _constraint_residual(
     q: dict[str, np.ndarray],
     sd: np.ndarray,
     phases: Sequence[PhaseLike],
+    ends: list[int],
     per_phase: list[dict[str, CandidateScore]],
     p: GeneratorParams,
 ) -> float:
-    """RMS [rad] over phases and other coordinates of q_j - phi_j(theta), phi_j of degree ``p.degree``."""
+    """RMS [rad] over phases (each up to its sample ``ends[i]``: the phase's end, or its core's) and other
+    coordinates of q_j - phi_j(theta), phi_j of degree ``p.degree``."""
     sq: list[float] = []
-    for ph, sc in zip(phases, per_phase, strict=True):
-        sl = slice(ph.start_index, ph.end_index + 1)
+    for ph, end, sc in zip(phases, ends, per_phase, strict=True):
+        sl = slice(ph.start_index, end + 1)
         th = _monotone_with_nan(q[name][sl], sd[sl], sc[name].increasing, p).theta_rad
         for other, values in q.items():
             y = values[sl]

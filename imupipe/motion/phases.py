@@ -17,7 +17,7 @@ NaN samples are unknown: gaps up to ``max_gap_s`` are bridged; no transition is 
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -61,6 +61,13 @@ class Phase:
     def is_transition(self) -> bool:
         """True for a stand-to-sit or sit-to-stand phase."""
         return self.kind in TRANSITION_KINDS
+
+    @property
+    def landing_s(self) -> float | None:
+        """A sit-down's seat-on [s] (after it, a generator's trailing turn may be trimmed:
+        :mod:`imupipe.motion.trim`); None for any other phase or when seat-on was not found."""
+        value = self.extra.get("seat_on_s") if self.kind == "stand_to_sit" else None
+        return float(value) if value is not None and np.isfinite(value) else None
 
     def to_json(self) -> dict[str, Any]:
         """The phase as in ``phases.json`` (indices, times [s], events)."""
@@ -106,12 +113,21 @@ class PhasesResult:
         """The phases of one kind, in time order."""
         return tuple(p for p in self.phases if p.kind == kind)
 
-    def to_json(self) -> dict[str, Any]:
+    def to_json(self, generator_trims: Sequence[Mapping[str, Any] | None] = ()) -> dict[str, Any]:
         """The contract's ``phases.json``: transitions under ``phases`` (with their events); every phase under
-        ``segments``; ``repetitions``, ``clinical``, how each event was found and the posture levels."""
+        ``segments``; ``repetitions``, ``clinical``, how each event was found and the posture levels.
+
+        Args:
+            generator_trims: Per transition in order, the part the motion generator cut off after its turn
+                (``GeneratorChoice.phase_trims()``), added as ``generator_trimmed`` where not None.
+        """
         used = sorted({m for r in self.repetitions for m in r.to_json()["methods"].values()})
+        trims = list(generator_trims) + [None] * (len(self.transitions) - len(generator_trims))
         return {
-            "phases": [p.to_json() for p in self.transitions],
+            "phases": [
+                {**p.to_json(), **({"generator_trimmed": dict(tr)} if tr is not None else {})}
+                for p, tr in zip(self.transitions, trims, strict=False)
+            ],
             "segments": [p.to_json() for p in self.phases],
             "repetitions": [r.to_json() for r in self.repetitions],
             "clinical": self.clinical,

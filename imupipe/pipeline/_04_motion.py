@@ -55,6 +55,10 @@ def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
         )
     gen_params = generator_params(cfg)
     choice = choose_generator(t, q, q_std, phases.transitions, generator=m.generator, params=gen_params)
+    if any(
+        choice.phase_trims()
+    ):  # the sit-downs' overshoot cut off by the generator, on record in both files
+        write_json(out_dir / PHASES, phases.to_json(generator_trims=choice.phase_trims()))
     write_json(out_dir / GENERATOR, choice.to_json())
     summary = MotionSummary.from_results(phases, choice)
     return StageResult(artifact=MotionArtifact(phases, choice), summary=summary, outputs=(PHASES, GENERATOR))
@@ -63,7 +67,7 @@ def run(inputs: MotionInputs, cfg: Config, out_dir: Path) -> StageResult:
 STAGE = Stage(
     name="motion",
     description="Find the stand-to-sit / sit-to-stand phases, their body events and a monotone motion generator",
-    version=3,
+    version=4,
     sections=("motion", "vhc", "model"),
     needs=("angles",),
     inputs=MotionInputs,

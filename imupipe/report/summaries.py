@@ -221,6 +221,9 @@ class MotionSummary(Summary):
         max_theta_departure_rad: Largest departure of the monotone generator from the measured one [rad]
             (None: no phase).
         generator_residual_rad: Per candidate, its constraint-fit residual [rad] (the ranking of ``auto``).
+        generator_trimmed: Per trimmed phase (a sit-down that overshoots, cut at the generator's turn), its
+            index among the transitions, kind and the trimmed interval (``Trim.to_json``: start/end [s], size
+            [rad], coordinate); empty: every phase used whole.
     """
 
     transitions: int
@@ -232,6 +235,7 @@ class MotionSummary(Summary):
     posture_coordinates: tuple[str, ...]
     max_theta_departure_rad: float | None
     generator_residual_rad: Mapping[str, float] = field(default_factory=dict)
+    generator_trimmed: tuple[Mapping[str, Any], ...] = ()
 
     @classmethod
     def from_results(cls, phases: PhasesResult, choice: GeneratorChoice) -> MotionSummary:
@@ -248,6 +252,11 @@ class MotionSummary(Summary):
             posture_coordinates=tuple(phases.posture.coordinates) if phases.posture is not None else (),
             max_theta_departure_rad=max((p.theta.max_departure_rad for p in choice.phases), default=None),
             generator_residual_rad=choice.constraint_residual_rad,
+            generator_trimmed=tuple(
+                {"phase": i, "kind": p.kind, **tr}
+                for i, (p, tr) in enumerate(zip(choice.phases, choice.phase_trims(), strict=True))
+                if tr is not None
+            ),
         )
 
     def headline(self) -> dict[str, Any]:
@@ -267,6 +276,7 @@ class MotionSummary(Summary):
             "posture_coordinates": list(self.posture_coordinates),
             "max_theta_departure_rad": self.max_theta_departure_rad,
             "generator_residual_rad": self.generator_residual_rad,
+            "generator_trimmed": [dict(x) for x in self.generator_trimmed],
         }
 
 
