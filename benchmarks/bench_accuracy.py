@@ -261,6 +261,8 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         return out
     vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice)
     out["generator"] = choice.name
+    # sit-downs that overshoot, used up to the generator's turn (imupipe.motion.trim): (phases cut, phases)
+    out["generator_trimmed"] = [sum(tr is not None for tr in choice.phase_trims()), len(choice.phases)]
     per_phase: list[dict[str, float]] = []
     pooled_err: list[dict[str, float]] = []
     angle_err: list[dict[str, float]] = []
@@ -392,6 +394,7 @@ def issue12_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "end_ok": sum(e["end_ok"] for e in ev),
         "vhc_excess_max_deg": max(excess, default=math.nan),
         "generators": sorted({r["generator"] for r in rows}),
+        "trimmed": [sum(r.get("generator_trimmed", [0, 0])[i] for r in rows) for i in (0, 1)],
     }  # fmt: skip
     s["pass"] = bool(
         not refused and len(seg) and s["segment_max_deg"] <= TARGETS["segment_deg"]
@@ -555,6 +558,10 @@ def _issue12_section(summaries: dict[str, dict[str, Any]]) -> list[str]:
         "magnetometer, every other setting the default.", "",
         *issue12_table(summaries), "",
         f"Scenarios failing a target: {len(failing)} of {len(summaries)}.",
+        *(["", "Sit-downs cut at the generator's turn after seat-on (`imupipe.motion.trim`), phases cut / "
+           "phases given to the generator: " + ", ".join(f"`{k}` {v['trimmed'][0]}/{v['trimmed'][1]}"
+                                                          for k, v in summaries.items() if v["trimmed"][0])]
+          if any(v["trimmed"][0] for v in summaries.values()) else []),
         *(["", "First refusal per scenario:", *refusals] if refusals else []),
     ]  # fmt: skip
 
