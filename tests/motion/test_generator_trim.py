@@ -237,3 +237,24 @@ def test_the_motion_stage_writes_the_trims(tmp_path: Path):
     for s in summary:
         assert s["kind"] == "stand_to_sit" and s["coordinate"] == "thigh" and s["size_rad"] > 0
         assert s["start_s"] < s["end_s"] == phases[s["phase"]]["end_s"]
+
+
+def test_packet_loss_gaps_keep_the_cut_at_the_turn():
+    """NaN runs of 1-4 samples over ~3 % of the record (dropped packets): the same cuts within the tolerance, the
+    core's theta NaN exactly where the thigh is and monotone elsewhere."""
+    seed = 107
+    case = true_case("overshoot", seed)
+    q, qd = measured(case, seed, gap_fraction=0.03)
+    t = case.time_s
+    found = detect_phases(t, q, qd)
+    std = {k: np.full(t.size, SIGMA * np.sqrt(2.0)) for k in q}
+    choice = choose_generator(t, q, std, found.transitions)
+    assert choice.name == "thigh" and any(g.trimmed for g in choice.phases)
+    for ph, g in zip(found.transitions, choice.phases, strict=True):
+        th = g.theta.theta_rad
+        assert np.array_equal(np.isnan(th), np.isnan(q["thigh"][g.start_index : g.end_index + 1]))
+        assert np.all(np.diff(th[np.isfinite(th)]) * (1 if g.theta.increasing else -1) >= 0)
+        if g.trimmed is not None:
+            sl = slice(ph.start_index, ph.end_index + 1)
+            turn = t[sl][int(np.argmin(case.q["thigh"][sl]))]
+            assert abs(g.trimmed.start_s - turn) <= TURN_TOL_S and np.isfinite(q["thigh"][g.end_index])
