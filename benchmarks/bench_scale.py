@@ -353,6 +353,15 @@ def report(
     return "\n".join(out) + "\n"
 
 
+def _print_fusion(fusion: dict[str, Any]) -> None:
+    print(
+        f"fusion stage {fusion['stage_s']:.3f} s vs imufusion loop {fusion['imufusion_s']:.3f} s on "
+        f"{fusion['samples']} samples: ratio {fusion['ratio']:.2f} (CPU time {fusion['ratio_cpu']:.2f}; "
+        f"target >= 1; load {os.getloadavg()[0]:.2f})",
+        flush=True,
+    )
+
+
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--minutes", type=float, nargs="+", default=[1.0, 10.0, 60.0])
@@ -360,11 +369,21 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument("--skip-batch", action="store_true")
     ap.add_argument("--keep", type=Path, default=None, help="folder for the trials (reused when present)")
     ap.add_argument("--no-write", action="store_true", help="do not rewrite benchmarks/SCALE.md")
+    ap.add_argument(
+        "--fusion-only",
+        action="store_true",
+        help="only the fusion stage against imufusion on the 10-minute trial (no chains, no batch, SCALE.md kept)",
+    )
     args = ap.parse_args(argv)
     tmp = tempfile.TemporaryDirectory() if args.keep is None else None
     root = args.keep or Path(tmp.name)  # type: ignore[union-attr]
     root.mkdir(parents=True, exist_ok=True)
     try:
+        if args.fusion_only:
+            print(f"fusion vs imufusion (load {os.getloadavg()[0]:.2f}) ...", flush=True)
+            fusion = fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats)
+            _print_fusion(fusion)
+            return {"fusion": fusion}
         chains, samples = {}, {}
         for m in args.minutes:
             _, cfg = make_trial(root, m)
@@ -385,12 +404,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         if 10 in args.minutes:
             print(f"fusion vs imufusion (load {os.getloadavg()[0]:.2f}) ...", flush=True)
             fusion = fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats)
-            print(
-                f"fusion stage {fusion['stage_s']:.3f} s vs imufusion loop {fusion['imufusion_s']:.3f} s on "
-                f"{fusion['samples']} samples: ratio {fusion['ratio']:.2f} (CPU time {fusion['ratio_cpu']:.2f}; "
-                "target >= 1)",
-                flush=True,
-            )
+            _print_fusion(fusion)
         batch_ = None
         if not args.skip_batch:
             print(f"batch of eight 10-minute trials (load {os.getloadavg()[0]:.2f}) ...", flush=True)

@@ -105,10 +105,97 @@ def _angle(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return np.arctan2(np.linalg.norm(np.cross(a, b), axis=1), np.sum(a * b, axis=1))
 
 
-def _unit_mean(acc: np.ndarray) -> np.ndarray:
-    fin = acc[np.isfinite(acc).all(axis=1)]
-    m = fin.mean(axis=0)
-    return m / np.linalg.norm(m)
+@njit(cache=True, nogil=True)
+def _window_means(acc, lo, hi, out):  # type: ignore[no-untyped-def]
+    """``out[m]``: the mean of the rows ``lo[m] .. hi[m] - 1`` of (N, 3) ``acc`` whose three values are finite,
+    summed in row order (numpy's ``mean(axis=0)`` of those rows, bit for bit); NaN where no row is finite."""
+    for m in range(lo.shape[0]):
+        s0, s1, s2, count = 0.0, 0.0, 0.0, 0
+        for k in range(lo[m], hi[m]):
+            x, y, z = acc[k, 0], acc[k, 1], acc[k, 2]
+            if math.isfinite(x) and math.isfinite(y) and math.isfinite(z):
+                s0 += x
+                s1 += y
+                s2 += z
+                count += 1
+        if count == 0:
+            out[m, 0], out[m, 1], out[m, 2] = math.nan, math.nan, math.nan
+        else:
+            out[m, 0], out[m, 1], out[m, 2] = s0 / count, s1 / count, s2 / count
+
+
+def _unit_means(acc: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(M, 3) unit mean direction of the finite rows ``lo[m]:hi[m]`` of (N, 3) ``acc`` (NaN: no finite row)."""
+    out = np.empty((lo.shape[0], 3))
+    _window_means(acc, lo, hi, out)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return out / np.linalg.norm(out, axis=1, keepdims=True)
+
+
+@njit(cache=True, nogil=True)
+def _longest_missing(has, first, last, out_rows):  # type: ignore[no-untyped-def]
+    """``out_rows[m]``: the longest run of rows without a sample (``has`` False) in rows ``first[m] ..
+    last[m]`` (inclusive) [rows]."""
+    for m in range(first.shape[0]):
+        best, run = 0, 0
+        for k in range(first[m], last[m] + 1):
+            if has[k]:
+                run = 0
+            else:
+                run += 1
+                best = max(best, run)
+        out_rows[m] = best
+
+
+@njit(cache=True, nogil=True)
+def _window_sums(x, first, last, out):  # type: ignore[no-untyped-def]
+    """``out[m]``: the sum of ``x[first[m] + 1 .. last[m]]`` (inclusive), in row order."""
+    for m in range(first.shape[0]):
+        s = 0.0
+        for k in range(first[m] + 1, last[m] + 1):
+            s += x[k]
+        out[m] = s
+
+
+def _gaps_too_long(has: np.ndarray, time_s: np.ndarray, first: np.ndarray, last: np.ndarray) -> np.ndarray:
+    """(M,) True where the longest run of rows without a sample between rows ``first[m]`` and ``last[m]``,
+    times the median step of those rows, exceeds :data:`MAX_GAP_S`.
+
+    The median step lies between the trial's shortest and longest step, so it is computed (per movement) only
+    where those two bounds do not already decide; on a regular time base that is a gap of exactly
+    ``MAX_GAP_S`` of rows.
+    """
+    rows = np.zeros(first.shape[0], dtype=np.int64)
+    if has.all() or first.size == 0:
+        return rows > 0
+    _longest_missing(has, first, last, rows)
+    steps = np.diff(time_s)
+    longest = rows.astype(float)
+    too_long = longest * float(steps.min()) > MAX_GAP_S
+    unsure = (longest * float(steps.max()) > MAX_GAP_S) & ~too_long
+    for m in np.flatnonzero(unsure):
+        a, b = int(first[m]), int(last[m])
+        too_long[m] = longest[m] * float(np.median(steps[a:b])) > MAX_GAP_S
+    return too_long
+
+
+def _anchors(runs: np.ndarray, inset: int, span: int, *, at_end: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Rows ``(lo, hi)`` of each still window's anchor (``runs`` (M, 2) ``(start, stop)``): ``span`` rows ending
+    ``inset`` rows before its end (``at_end``) or starting ``inset`` rows after its start, shrunk to the window's
+    middle when it is short."""
+    start, stop = runs[:, 0], runs[:, 1]
+    length = stop - start
+    ins = np.minimum(inset, np.maximum(0, (length - 1) // 3))
+    spn = np.maximum(1, np.minimum(span, length - 2 * ins))
+    return (stop - ins - spn, stop - ins) if at_end else (start + ins, start + ins + spn)
+
+
+def _in_runs(n: int, runs: np.ndarray) -> np.ndarray:
+    """(n,) True on the rows of the disjoint ``(start, stop)`` runs (M, 2)."""
+    edges = np.zeros(n + 1, dtype=np.int64)
+    np.add.at(edges, runs[:, 0], 1)
+    np.add.at(edges, runs[:, 1], -1)
+    return np.cumsum(edges[:n]) > 0
 
 
 def _bridged(time_s: np.ndarray, rate: np.ndarray, has: np.ndarray) -> np.ndarray:
@@ -120,25 +207,6 @@ def _bridged(time_s: np.ndarray, rate: np.ndarray, has: np.ndarray) -> np.ndarra
         for i in range(3):
             out[~has, i] = np.interp(time_s[~has], time_s[has], rate[has, i])
     return out
-
-
-def _anchor(start: int, stop: int, inset: int, span: int, *, at_end: bool) -> tuple[int, int]:
-    """Rows ``(lo, hi)`` of a still window's anchor: ``span`` rows ending ``inset`` rows before its end
-    (``at_end``) or starting ``inset`` rows after its start, shrunk to the window's middle when it is short."""
-    length = stop - start
-    inset = min(inset, max(0, (length - 1) // 3))
-    span = max(1, min(span, length - 2 * inset))
-    return (stop - inset - span, stop - inset) if at_end else (start + inset, start + inset + span)
-
-
-def _longest_gap_s(has: np.ndarray, time_s: np.ndarray, a: int, b: int) -> float:
-    missing = ~has[a : b + 1]
-    if not missing.any():
-        return 0.0
-    edges = np.diff(np.concatenate([[0], missing.astype(np.int8), [0]]))
-    starts, stops = np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)
-    dt = float(np.median(np.diff(time_s[a : b + 1]))) if b > a else 0.0
-    return float(np.max(stops - starts)) * dt
 
 
 def check_gyro_against_gravity(
@@ -174,26 +242,22 @@ def check_gyro_against_gravity(
     # that far inside it (at its middle when the window is short), where the sensor has not started moving.
     inset = max(1, int(round(0.5 * params.still_smoothing_s / dt_s)))
     span = max(1, int(round(ANCHOR_S / dt_s)))
-    still_rows = np.concatenate([np.arange(a, b) for a, b in runs])
-    still_rows = still_rows[has[still_rows]]
+    run_rows = np.asarray(runs, dtype=np.int64).reshape(-1, 2)
+    still_rows = np.flatnonzero(_in_runs(t.size, run_rows) & has)
     # the gyro's rate at rest; the median, as the windows' ends catch the start and end of the movements
     bias = np.median(gyr[still_rows], axis=0) if still_rows.size else np.zeros(3)
-    first, last, up_a, up_b = [], [], [], []
-    for (a0, a1), (b0, b1) in zip(runs[:-1], runs[1:], strict=True):
-        tail = _anchor(a0, a1, inset, span, at_end=True)
-        head = _anchor(b0, b1, inset, span, at_end=False)
-        ia, ib = (tail[0] + tail[1]) // 2, (head[0] + head[1]) // 2
-        if t[ib] - t[ia] > params.max_movement_s or _longest_gap_s(has, t, ia, ib) > MAX_GAP_S:
-            continue
-        first.append(ia)
-        last.append(ib)
-        up_a.append(_unit_mean(acc[tail[0] : tail[1]]))
-        up_b.append(_unit_mean(acc[head[0] : head[1]]))
-    corrected = rate - bias
-    if not first:
+    # one movement between each still window's tail anchor and the next window's head anchor
+    tail = _anchors(run_rows[:-1], inset, span, at_end=True)
+    head = _anchors(run_rows[1:], inset, span, at_end=False)
+    ia, ib = (tail[0] + tail[1]) // 2, (head[0] + head[1]) // 2
+    keep = ~(t[ib] - t[ia] > params.max_movement_s)
+    keep[keep] = ~_gaps_too_long(has, t, ia[keep], ib[keep])
+    if not keep.any():
         return GravityCheck("no evidence")
-    f, la = np.asarray(first, dtype=np.int64), np.asarray(last, dtype=np.int64)
-    ua, ub = np.asarray(up_a), np.asarray(up_b)
+    f, la = np.ascontiguousarray(ia[keep]), np.ascontiguousarray(ib[keep])
+    ua = _unit_means(acc, tail[0][keep], tail[1][keep])
+    ub = _unit_means(acc, head[0][keep], head[1][keep])
+    corrected = rate - bias
 
     def disagreement(factor: tuple[float, float, float]) -> tuple[np.ndarray, np.ndarray]:
         q = np.empty((f.size, 4))
@@ -203,7 +267,8 @@ def check_gyro_against_gravity(
 
     # Angle the gyro as read turns through along each movement (its path, not the net rotation) [rad]
     step = np.linalg.norm(corrected, axis=1) * np.concatenate([[0.0], np.diff(t)])
-    path = np.array([step[a + 1 : b + 1].sum() for a, b in zip(f, la, strict=True)])
+    path = np.empty(f.size)
+    _window_sums(step, f, la, path)
 
     tilt = _angle(ua, ub)
     as_read, turned = disagreement((1.0, 1.0, 1.0))
