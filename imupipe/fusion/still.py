@@ -33,7 +33,10 @@ def moving_average(x: np.ndarray, width: int) -> np.ndarray:
     # numpy's "same" mode, also for a signal shorter than the window (where "same" returns width samples)
     first = (width - 1) // 2
     total = np.convolve(np.where(fin, x, 0.0), kernel, mode="full")[first : first + x.size]
-    count = np.convolve(fin.astype(float), kernel, mode="full")[first : first + x.size]
+    # the finite samples of each window from their running count: integers, the convolution's counts exactly
+    cum = np.concatenate([[0], np.cumsum(fin)])
+    k = np.arange(first, first + x.size)
+    count = (cum[np.minimum(k + 1, x.size)] - cum[np.maximum(k - width + 1, 0)]).astype(float)
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(count > 0, total / np.maximum(count, 1.0), np.nan)
 
@@ -102,7 +105,12 @@ def gravity_direction_rate(acc_in_sensor_mps2: np.ndarray, dt_s: float, half_wid
     k = np.arange(n)
     lo = np.maximum(k - h, 0)
     hi = np.minimum(k + h, n - 1)
-    chord = np.linalg.norm(unit[hi] - unit[lo], axis=1)
+    diff = np.empty_like(unit)
+    if n > 2 * h:  # rows whose both ends are inside: slices, no gather
+        diff[h : n - h] = unit[2 * h :] - unit[: n - 2 * h]
+    ends = np.r_[0 : min(h, n), max(min(h, n), n - h) : n]
+    diff[ends] = unit[hi[ends]] - unit[lo[ends]]
+    chord = np.linalg.norm(diff, axis=1)
     with np.errstate(invalid="ignore"):
         angle = 2.0 * np.arcsin(np.clip(0.5 * chord, 0.0, 1.0))
     return angle / ((hi - lo) * dt_s)

@@ -216,6 +216,8 @@ def check_gyro_against_gravity(
     gyr_in_sensor_rad_s: np.ndarray | None,
     runs: tuple[tuple[int, int], ...],
     params: QualityParams,
+    *,
+    dt_s: float | None = None,
 ) -> GravityCheck:
     """Compare the integrated gyro with the change of the gravity direction over each movement between
     consecutive still windows (see the module docstring).
@@ -227,6 +229,7 @@ def check_gyro_against_gravity(
         gyr_in_sensor_rad_s: (N, 3) angular rate in the sensor frame as read [rad/s], or None.
         runs: The sensor's still windows (:func:`imupipe.quality.rest.rest_windows`), in time order.
         params: Thresholds.
+        dt_s: The median step of ``time_s`` [s], when the caller has it (None: computed).
     """
     if gyr_in_sensor_rad_s is None:
         return GravityCheck("no gyroscope")
@@ -237,7 +240,8 @@ def check_gyro_against_gravity(
     gyr = np.asarray(gyr_in_sensor_rad_s, dtype=float)
     has = np.asarray(valid, dtype=bool) & np.isfinite(gyr).all(axis=1)
     rate = _bridged(t, gyr, has)
-    dt_s = float(np.median(np.diff(t))) if t.size > 1 else 1.0
+    if dt_s is None:
+        dt_s = float(np.median(np.diff(t))) if t.size > 1 else 1.0
     # The still test lags the motion by about half its smoothing: each window's anchor is a short stretch ending
     # that far inside it (at its middle when the window is short), where the sensor has not started moving.
     inset = max(1, int(round(0.5 * params.still_smoothing_s / dt_s)))

@@ -1,6 +1,6 @@
 """Each sensor's still windows from its accelerometer alone, and the specific-force norm at rest.
 
-The still test is :func:`imupipe.fusion.still.still_samples` on the rate at which the measured gravity direction
+The still test is that of :func:`imupipe.fusion.still.still_samples` (each signal smoothed once) on the rate at which the measured gravity direction
 turns in the sensor frame (:func:`~imupipe.fusion.still.gravity_direction_rate`) and on the specific-force norm
 relative to the sensor's own rest norm: neither uses the gyro (whose unit or axes are what the checks question)
 nor g (a mis-scaled accelerometer keeps its still windows, and its rest norm is what is measured). The rest norm
@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imupipe.fusion.still import gravity_direction_rate, runs_of_true, still_samples
+from imupipe.fusion.still import gravity_direction_rate, moving_average, runs_of_true
 from imupipe.quality.params import QualityParams
 
 
@@ -50,21 +50,22 @@ def rest_windows(
     )
     norm = np.linalg.norm(acc, axis=1)
     half_width = max(1, int(round(0.5 * params.still_smoothing_s * rate_hz)))
-    rate = {"acc": gravity_direction_rate(acc, 1.0 / rate_hz, half_width)}
-    common = dict(
-        smoothing_s=params.still_smoothing_s, rate_max_rad_s=params.still_rate_max_rad_s, acc_tol_mps2=0.0
-    )
-    turning_slowly = still_samples(rate_hz, rate, None, **common) & np.isfinite(norm)
-    if not turning_slowly.any():
+    rate = gravity_direction_rate(acc, 1.0 / rate_hz, half_width)
+    # still_samples' test, its two signals smoothed once each: the direction's rate, then the norm relative to
+    # the rough rest norm
+    width = max(1, int(round(params.still_smoothing_s * rate_hz)))
+    slow = (moving_average(rate, width) < params.still_rate_max_rad_s) & np.isfinite(norm)
+    if not slow.any():
         return RestWindows((), float("nan"), 0)
-    rough = float(np.median(norm[turning_slowly]))
+    rough = float(np.median(norm[slow]))
     if not rough > 0:
         return RestWindows((), float("nan"), 0)
-    common["acc_tol_mps2"] = params.still_acc_tol
-    still = still_samples(rate_hz, rate, {"acc": norm / rough}, gravity_mps2=1.0, **common)
-    still &= np.isfinite(norm)
+    still = slow & (moving_average(np.abs(norm / rough - 1.0), width) < params.still_acc_tol)
     need = max(2, int(np.ceil(params.still_min_duration_s * rate_hz)))
     runs = tuple(runs_of_true(still, need))
-    rows = np.concatenate([np.arange(a, b) for a, b in runs]) if runs else np.zeros(0, dtype=int)
-    rest = float(np.median(norm[rows])) if rows.size else float("nan")
+    in_runs = np.zeros(norm.size, dtype=bool)
+    for a, b in runs:
+        in_runs[a:b] = True
+    rows = norm[in_runs]
+    rest = float(np.median(rows)) if rows.size else float("nan")
     return RestWindows(runs, rest, int(rows.size))

@@ -11,8 +11,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-
-from imupipe.fusion.still import runs_of_true
+from numba import njit
 
 AXES = ("x", "y", "z")
 
@@ -38,37 +37,63 @@ class FlatTop:
     longest_s: float
 
 
-def flat_tops(time_s: np.ndarray, signal: np.ndarray, min_samples: int) -> list[FlatTop]:
+@njit(cache=True, nogil=True)
+def _flat_top_runs(col, level, min_samples):  # type: ignore[no-untyped-def]
+    """Runs of at least ``min_samples`` finite samples of ``col`` at ``level`` (within 1e-9 relative, 1e-12
+    absolute): ``(samples at the level, samples in the runs, runs, first run's start, longest run)``."""
+    tol = 1e-9 * abs(level) + 1e-12
+    at_level, in_runs, runs, first, longest, run = 0, 0, 0, -1, 0, 0
+    for k in range(col.shape[0] + 1):
+        at = k < col.shape[0] and abs(col[k] - level) <= tol  # NaN: not at the level
+        if at:
+            at_level += 1
+            run += 1
+            continue
+        if run > 0 and run >= min_samples:
+            in_runs += run
+            runs += 1
+            longest = max(longest, run)
+            if first < 0:
+                first = k - run
+        run = 0
+    return at_level, in_runs, runs, first, longest
+
+
+def flat_tops(
+    time_s: np.ndarray, signal: np.ndarray, min_samples: int, *, dt_s: float | None = None
+) -> list[FlatTop]:
     """Flat tops of each axis of a (N, 3) signal (NaN where missing), at its maximum and at its minimum.
 
     Args:
         time_s: (N,) sample times [s].
         signal: (N, 3) the stream in the sensor frame, any unit.
         min_samples: Shortest flat top [samples].
+        dt_s: The median step of ``time_s`` [s], when the caller has it (None: computed).
     """
     t = np.asarray(time_s, dtype=float)
     x = np.asarray(signal, dtype=float)
-    dt_s = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    if dt_s is None:
+        dt_s = float(np.median(np.diff(t))) if t.size > 1 else 0.0
     out = []
     for i, axis in enumerate(AXES):
-        col = x[:, i]
+        col = np.ascontiguousarray(x[:, i])
         fin = np.isfinite(col)
-        if fin.sum() < 2 * min_samples:
+        finite = int(fin.sum())
+        if finite < 2 * min_samples:
             continue
         for level in (float(np.max(col[fin])), float(np.min(col[fin]))):
-            at = fin & (np.abs(col - level) <= 1e-9 * abs(level) + 1e-12)
-            if at.sum() * 2 >= fin.sum():  # constant axis: nothing was clipped
+            at_level, samples, runs, first, longest = _flat_top_runs(col, level, min_samples)
+            if at_level * 2 >= finite:  # constant axis: nothing was clipped
                 continue
-            runs = runs_of_true(at, min_samples)
             if runs:
                 out.append(
                     FlatTop(
                         axis=axis,
                         level=level,
-                        samples=int(sum(b - a for a, b in runs)),
-                        runs=len(runs),
-                        first_s=float(t[runs[0][0]]),
-                        longest_s=float(max(b - a for a, b in runs) * dt_s),
+                        samples=int(samples),
+                        runs=int(runs),
+                        first_s=float(t[first]),
+                        longest_s=float(longest * dt_s),
                     )
                 )
     return out

@@ -137,7 +137,7 @@ def _label(dev: str, trial: SyncedTrial) -> str:
 
 def _check_sensor(
     dev: str, sensor: SyncedSensor, trial: SyncedTrial, stats: dict[str, Any], filter_mode: bool,
-    gate_mps2: float, params: QualityParams,
+    gate_mps2: float, params: QualityParams, dt_s: float | None,
 ) -> tuple[dict[str, Any], list[Finding]]:  # fmt: skip
     label = _label(dev, trial)
     out: dict[str, Any] = {"segment": trial.segment_of_sensor.get(dev)}
@@ -151,7 +151,10 @@ def _check_sensor(
         if sig is None:
             continue
         tops = flat_tops(
-            trial.time_s, np.where(sensor.valid[:, None], sig, np.nan), params.saturation_min_samples
+            trial.time_s,
+            np.where(sensor.valid[:, None], sig, np.nan),
+            params.saturation_min_samples,
+            dt_s=dt_s,
         )
         out[check] = [
             {"axis": f.axis, "level": f.level, "samples": f.samples, "runs": f.runs, "first_s": f.first_s}
@@ -174,7 +177,7 @@ def _check_sensor(
         refuse = filter_mode and abs(rest.rest_norm_mps2 - STANDARD_GRAVITY_MPS2) > gate_mps2
         message = messages.acc_norm(label, rest.rest_norm_mps2, STANDARD_GRAVITY_MPS2, off)
         found.append(_finding(dev, "acc_norm", refuse, message, params))
-    g = check_gyro_against_gravity(trial.time_s, sensor.valid, acc, gyr, rest.runs, params)
+    g = check_gyro_against_gravity(trial.time_s, sensor.valid, acc, gyr, rest.runs, params, dt_s=dt_s)
     out["gyro_gravity"] = _gravity_json(g)
     if g.status == "checked" and g.median_rad > params.gyro_gravity_warn_rad:
         certain = g.median_rad >= params.gyro_gravity_refuse_rad or g.explained_by is not None
@@ -211,13 +214,15 @@ def check_trial(
     if not params.enabled:
         return QualityReport(enabled=False)
     filter_mode = fusion.params.mode != "onboard"
+    t = np.asarray(trial.time_s, dtype=float)
+    dt_s = float(np.median(np.diff(t))) if t.size > 1 else None  # the time base's step, once for every check
     sensors: dict[str, dict[str, Any]] = {}
     findings: list[Finding] = []
     for dev, sensor in trial.sensors.items():
         so = fusion.sensors.get(dev)
         stats = so.stats if so is not None else {}
         sensors[dev], found = _check_sensor(
-            dev, sensor, trial, stats, filter_mode, fusion.params.acc_gate_mps2, params
+            dev, sensor, trial, stats, filter_mode, fusion.params.acc_gate_mps2, params, dt_s
         )
         findings += found
     return QualityReport(sensors=sensors, findings=tuple(findings))

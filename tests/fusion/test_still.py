@@ -67,3 +67,43 @@ def test_still_samples_needs_every_signal_still() -> None:
         100.0, {"a": quiet}, {"a": g * 1.1}, smoothing_s=0.05, rate_max_rad_s=0.15, acc_tol_mps2=0.5
     )
     assert not off_g.any()
+
+
+def _convolved_average(x: np.ndarray, width: int) -> np.ndarray:
+    """The moving average with both sums convolved (the finite count too): the formulation it replaced."""
+    fin = np.isfinite(x)
+    if width <= 1:
+        return np.where(fin, x, np.nan)
+    kernel, first = np.ones(width), (width - 1) // 2
+    total = np.convolve(np.where(fin, x, 0.0), kernel, mode="full")[first : first + x.size]
+    count = np.convolve(fin.astype(float), kernel, mode="full")[first : first + x.size]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        return np.where(count > 0, total / np.maximum(count, 1.0), np.nan)
+
+
+def _gathered_direction_rate(f: np.ndarray, dt_s: float, h: int) -> np.ndarray:
+    """gravity_direction_rate with both ends of every chord gathered by index: the formulation it replaced."""
+    n = f.shape[0]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        unit = f / np.linalg.norm(f, axis=1)[:, None]
+    k = np.arange(n)
+    lo, hi = np.maximum(k - h, 0), np.minimum(k + h, n - 1)
+    chord = np.linalg.norm(unit[hi] - unit[lo], axis=1)
+    with np.errstate(invalid="ignore"):
+        return 2.0 * np.arcsin(np.clip(0.5 * chord, 0.0, 1.0)) / ((hi - lo) * dt_s)
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n=st.integers(1, 120), width=st.integers(0, 150), h=st.integers(1, 70))
+def test_running_counts_and_sliced_chords_give_the_same_bits(seed: int, n: int, width: int, h: int) -> None:
+    """The finite count from a running sum and the chords from slices: bit for bit the convolved counts and the
+    gathered chords, windows longer than the signal included."""
+    rng = np.random.default_rng(seed)
+    x = rng.normal(size=n)
+    x[rng.random(n) < rng.random()] = np.nan
+    assert np.array_equal(moving_average(x, width), _convolved_average(x, width), equal_nan=True)
+    f = rng.normal([0.0, 0.0, 9.8], 3.0, (n, 3))
+    f[rng.random(n) < 0.1] = np.nan
+    if n >= 2:
+        got = gravity_direction_rate(f, 0.01, h)
+        assert np.array_equal(got, _gathered_direction_rate(f, 0.01, h), equal_nan=True)

@@ -1,6 +1,6 @@
-"""The numba kernels of the gyro-against-gravity check against the plain numpy definitions they replace: the mean
-gravity direction of an anchor window, the longest run of rows without a sample in a movement (times the
-movement's median step), and the gyro's path along a movement."""
+"""The numba kernels of the quality checks against the plain numpy definitions they replace: the mean gravity
+direction of an anchor window, the longest run of rows without a sample in a movement (times the movement's median
+step), the gyro's path along a movement, and the flat tops of a signal."""
 
 from __future__ import annotations
 
@@ -8,7 +8,9 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from imupipe.fusion.still import runs_of_true
 from imupipe.quality.gravity import MAX_GAP_S, _gaps_too_long, _unit_means, _window_means, _window_sums
+from imupipe.quality.signals import AXES, flat_tops
 
 
 def _reference_mean(rows: np.ndarray) -> np.ndarray:
@@ -98,3 +100,47 @@ def test_window_sums_are_the_sums_of_the_rows_after_first_to_last(seed: int) -> 
     np.testing.assert_allclose(
         out, [x[a + 1 : b + 1].sum() for a, b in zip(first, last, strict=True)], rtol=1e-13
     )
+
+
+def _reference_flat_tops(t: np.ndarray, x: np.ndarray, min_samples: int) -> list[tuple]:
+    """Flat tops by boolean masks and :func:`runs_of_true`: the formulation the kernel replaced."""
+    dt_s = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+    out = []
+    for i, axis in enumerate(AXES):
+        col = x[:, i]
+        fin = np.isfinite(col)
+        if fin.sum() < 2 * min_samples:
+            continue
+        for level in (float(np.max(col[fin])), float(np.min(col[fin]))):
+            at = fin & (np.abs(col - level) <= 1e-9 * abs(level) + 1e-12)
+            if at.sum() * 2 >= fin.sum():
+                continue
+            runs = runs_of_true(at, min_samples)
+            if runs:
+                longest = max(b - a for a, b in runs) * dt_s
+                out.append(
+                    (axis, level, sum(b - a for a, b in runs), len(runs), float(t[runs[0][0]]), longest)
+                )
+    return out
+
+
+@settings(max_examples=150, deadline=None)
+@given(
+    seed=st.integers(0, 2**32 - 1),
+    n=st.integers(1, 300),
+    min_samples=st.integers(0, 6),
+    clip=st.floats(0.3, 3.0),
+    dead_axis=st.booleans(),
+)
+def test_flat_tops_follow_the_mask_definition(
+    seed: int, n: int, min_samples: int, clip: float, dead_axis: bool
+) -> None:
+    """Clipped noise (one side or both), NaN holes, a constant axis: the same flat tops as the boolean masks."""
+    rng = np.random.default_rng(seed)
+    x = np.clip(rng.normal(size=(n, 3)), -clip, clip if rng.random() < 0.7 else 10.0)
+    x[rng.random((n, 3)) < 0.05] = np.nan
+    if dead_axis:
+        x[:, 1] = 1.0
+    t = 3.0 + np.arange(n) / 100.0
+    got = [(f.axis, f.level, f.samples, f.runs, f.first_s, f.longest_s) for f in flat_tops(t, x, min_samples)]
+    assert got == _reference_flat_tops(t, x, min_samples)
