@@ -83,7 +83,8 @@ def log_raw(rec: Any, trial: Any, *, max_rate_hz: float | None = None) -> None:
 
 
 def log_fusion(rec: Any, fusion: Any) -> None:
-    """Each sensor's fused orientation as a 3D frame (sensor -> world) plus its 1-sigma attitude error [rad]
+    """Each sensor's fused orientation as a 3D frame (sensor -> world; the rows that keep the view within
+    ORIENTATION_TOLERANCE_RAD, :func:`turn_points`) plus its 1-sigma attitude error [rad]
     (the rows a line plot needs to within STD_TOLERANCE_RAD, :func:`polyline_points`) and its update flags (0 no
     sample, 1 used, 2 gated; the rows a line plot of them needs, :func:`step_points`)."""
     import rerun as rr
@@ -91,14 +92,15 @@ def log_fusion(rec: Any, fusion: Any) -> None:
     t = np.asarray(fusion.time_s, dtype=float)
     for i, (dev, s) in enumerate(_sensor_items(fusion)):
         wxyz = np.asarray(s.world_from_sensor_quat_wxyz, dtype=float)
-        ok = np.all(np.isfinite(wxyz), axis=1)
-        ok[np.arange(ok.size) % series_step(ok.size) != 0] = False  # at most MAX_SERIES_ROWS samples
-        xyzw = wxyz[ok][:, [1, 2, 3, 0]]
+        rows = np.arange(0, wxyz.shape[0], series_step(wxyz.shape[0]))  # at most MAX_SERIES_ROWS samples
+        rows = rows[turn_points(wxyz[rows], ORIENTATION_TOLERANCE_RAD)]
+        # float32: what rerun stores a quaternion as
+        xyzw = wxyz[rows][:, [1, 2, 3, 0]].astype(np.float32)
         rec.log(paths.fusion_frame(dev), rr.Transform3D(translation=[0.4 * i, 0.0, 0.0]), static=True)
         rec.log(paths.fusion_orientation(dev), rr.TransformAxes3D(0.15), static=True)
         rec.send_columns(
             paths.fusion_orientation(dev),
-            indexes=_time(rr, t[ok]),
+            indexes=_time(rr, t[rows]),
             columns=rr.Transform3D.columns(quaternion=xyzw),
         )
         std = getattr(s, "attitude_std_rad", None)
@@ -111,6 +113,52 @@ def log_fusion(rec: Any, fusion: Any) -> None:
             flags = np.column_stack([np.asarray(acc_flag, dtype=float), np.asarray(mag_flag, dtype=float)])
             keep = step_points(flags)
             _scalars(rec, paths.fusion_gating(dev), t[keep], flags[keep], ["acc", "mag"], every_row=True)
+
+
+#: A sensor's orientation is logged where it has turned by more than ORIENTATION_TOLERANCE_RAD (0.11 deg) from
+#: the last row logged: rerun shows the latest row at or before the time in view, so the 3D view is within this
+#: angle of the fused orientation at every sample (the attitude's own 1-sigma is 1e-3..1e-1 rad). A still sensor
+#: needs a few rows a second: ~30 % of the rows of the 10-minute synthetic trial (benchmarks/SCALE.md).
+ORIENTATION_TOLERANCE_RAD = 2e-3
+
+
+def turn_points(quat_wxyz: np.ndarray, tol_rad: float) -> np.ndarray:
+    """Indices of the rows of an (N, 4) quaternion series (any order of components, any norm) to log so that every
+    finite row is within ``tol_rad`` of the last row logged at or before it: the first and the last finite row,
+    and every row that turned by more than ``tol_rad`` from the last one kept. Non-finite rows are never logged.
+
+    Args:
+        quat_wxyz: (N, 4) orientations (NaN rows: no orientation).
+        tol_rad: Largest angle between a row and the row logged for it [rad].
+    """
+    q = np.ascontiguousarray(quat_wxyz, dtype=float).reshape(-1, 4)
+    return np.flatnonzero(_turn_keep(q, math.cos(0.5 * float(tol_rad))))
+
+
+@njit(cache=True, nogil=True)
+def _turn_keep(q: np.ndarray, cos_half_tol: float) -> np.ndarray:  # pragma: no cover
+    n = q.shape[0]
+    keep = np.zeros(n, dtype=np.bool_)
+    last, end = -1, -1
+    for i in range(n):
+        w, x, y, z = q[i, 0], q[i, 1], q[i, 2], q[i, 3]
+        if not (math.isfinite(w) and math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):
+            continue
+        end = i
+        if last < 0:
+            keep[i] = True
+            last = i
+            continue
+        lw, lx, ly, lz = q[last, 0], q[last, 1], q[last, 2], q[last, 3]
+        dot = abs(w * lw + x * lx + y * ly + z * lz)
+        norms = math.sqrt((w * w + x * x + y * y + z * z) * (lw * lw + lx * lx + ly * ly + lz * lz))
+        # the angle between the two is 2 acos(|cos|): beyond the tolerance, or a zero quaternion, is kept
+        if not dot > cos_half_tol * norms:
+            keep[i] = True
+            last = i
+    if end >= 0:
+        keep[end] = True
+    return keep
 
 
 #: The attitude std is logged at every STD_STRIDE-th row, and at every row of a stretch where the straight line
