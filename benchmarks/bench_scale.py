@@ -25,7 +25,8 @@ stand-to-sit / sit-to-stand cycles of 11.7 s (``SynthConfig(n_repetitions=...)``
 
 The machine may be shared: the load average is printed before each measurement and the ratios are the numbers
 that matter (both sides measured in the same run). Run: ``python benchmarks/bench_scale.py [--minutes 1 10 60]
-[--repeats 3] [--skip-batch] [--keep DIR] [--no-write]``.
+[--repeats 3] [--skip-batch] [--keep DIR] [--no-write] [--fusion-only]`` (``--fusion-only``: the fusion comparison
+alone, on the 10-minute trial of ``--keep``, rewriting only SCALE.md's fusion section).
 """
 
 from __future__ import annotations
@@ -330,17 +331,7 @@ def report(
         + ".",
     ]
     if fusion:
-        out += [
-            "",
-            "## Fusion stage against imufusion (same samples, parsing excluded, one thread)",
-            "",
-            f"{fusion['samples']} sensor samples (10-minute trial): imufusion's update loop {fusion['imufusion_s']:.3f} s; "
-            f"the fusion stage (filter + smoother + orientations.sto ({fusion['sto_mb']:.1f} MB) + statistics + rerun "
-            f"logging and save) {fusion['stage_s']:.3f} s: **ratio {fusion['ratio']:.2f}** (target >= 1); in CPU "
-            f"time (this process, every thread: rerun encodes on its own) {fusion['imufusion_cpu_s']:.3f} s against "
-            f"{fusion['stage_cpu_s']:.3f} s: **ratio {fusion['ratio_cpu']:.2f}** (less sensitive to a busy machine). "
-            f"Median of {len(fusion['runs']['stage'])} interleaved runs each.",
-        ]
+        out += ["", *_fusion_section(fusion)]
     if batch_:
         out += [
             "",
@@ -351,6 +342,36 @@ def report(
             f"cores; CPU used by other processes during the batches: {batch_['others_s'][0]:.0f} s, {batch_['others_s'][1]:.0f} s.",
         ]
     return "\n".join(out) + "\n"
+
+
+FUSION_HEADING = "## Fusion stage against imufusion (same samples, parsing excluded, one thread)"
+
+
+def _fusion_section(fusion: dict[str, Any]) -> list[str]:
+    """SCALE.md's fusion section: heading, blank line, the paragraph."""
+    load = f" Load average {fusion['load']:.1f} when it started." if "load" in fusion else ""
+    return [
+        FUSION_HEADING,
+        "",
+        f"{fusion['samples']} sensor samples (10-minute trial): imufusion's update loop {fusion['imufusion_s']:.3f} s; "
+        f"the fusion stage (filter + smoother + orientations.sto ({fusion['sto_mb']:.1f} MB) + statistics + rerun "
+        f"logging and save) {fusion['stage_s']:.3f} s: **ratio {fusion['ratio']:.2f}** (target >= 1); in CPU "
+        f"time (this process, every thread: rerun encodes on its own) {fusion['imufusion_cpu_s']:.3f} s against "
+        f"{fusion['stage_cpu_s']:.3f} s: **ratio {fusion['ratio_cpu']:.2f}** (less sensitive to a busy machine). "
+        f"Median of {len(fusion['runs']['stage'])} interleaved runs each.{load}",
+    ]
+
+
+def replace_fusion_section(text: str, fusion: dict[str, Any]) -> str:
+    """``text`` (SCALE.md) with its fusion section replaced by this run's (appended when it has none)."""
+    lines = text.rstrip("\n").split("\n")
+    new = _fusion_section(fusion)
+    if FUSION_HEADING not in lines:
+        return "\n".join([*lines, "", *new]) + "\n"
+    start = lines.index(FUSION_HEADING)
+    stop = next((i for i in range(start + 1, len(lines)) if lines[i].startswith("## ")), len(lines))
+    tail = ["", *lines[stop:]] if stop < len(lines) else []
+    return "\n".join([*lines[:start], *new, *tail]) + "\n"
 
 
 def _print_fusion(fusion: dict[str, Any]) -> None:
@@ -372,7 +393,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     ap.add_argument(
         "--fusion-only",
         action="store_true",
-        help="only the fusion stage against imufusion on the 10-minute trial (no chains, no batch, SCALE.md kept)",
+        help="only the fusion stage against imufusion on the 10-minute trial (no chains, no batch); rewrites only "
+        "SCALE.md's fusion section",
     )
     args = ap.parse_args(argv)
     tmp = tempfile.TemporaryDirectory() if args.keep is None else None
@@ -380,9 +402,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     root.mkdir(parents=True, exist_ok=True)
     try:
         if args.fusion_only:
-            print(f"fusion vs imufusion (load {os.getloadavg()[0]:.2f}) ...", flush=True)
-            fusion = fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats)
+            load = os.getloadavg()[0]
+            print(f"fusion vs imufusion (load {load:.2f}) ...", flush=True)
+            fusion = {**fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats), "load": load}
             _print_fusion(fusion)
+            if not args.no_write:
+                SCALE_MD.write_text(replace_fusion_section(SCALE_MD.read_text(), fusion))
             return {"fusion": fusion}
         chains, samples = {}, {}
         for m in args.minutes:
@@ -402,8 +427,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             )
         fusion = None
         if 10 in args.minutes:
-            print(f"fusion vs imufusion (load {os.getloadavg()[0]:.2f}) ...", flush=True)
-            fusion = fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats)
+            load = os.getloadavg()[0]
+            print(f"fusion vs imufusion (load {load:.2f}) ...", flush=True)
+            fusion = {**fusion_vs_imufusion(make_trial(root, 10)[1], args.repeats), "load": load}
             _print_fusion(fusion)
         batch_ = None
         if not args.skip_batch:
