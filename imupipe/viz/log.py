@@ -110,9 +110,17 @@ def log_fusion(rec: Any, fusion: Any) -> None:
             _scalars(rec, paths.fusion_std(dev), t[keep], std[keep], _AXES, every_row=True)
         acc_flag, mag_flag = getattr(s, "acc_flag", None), getattr(s, "mag_flag", None)
         if acc_flag is not None and mag_flag is not None:
-            flags = np.column_stack([np.asarray(acc_flag, dtype=float), np.asarray(mag_flag, dtype=float)])
-            keep = step_points(flags)
-            _scalars(rec, paths.fusion_gating(dev), t[keep], flags[keep], ["acc", "mag"], every_row=True)
+            # the changes found on the flags as they are (small integers), only the rows logged made float
+            flags = np.column_stack([np.asarray(acc_flag), np.asarray(mag_flag)])
+            keep = step_points(flags.astype(np.int8) if flags.dtype == np.bool_ else flags)
+            _scalars(
+                rec,
+                paths.fusion_gating(dev),
+                t[keep],
+                flags[keep].astype(float),
+                ["acc", "mag"],
+                every_row=True,
+            )
 
 
 #: A sensor's orientation is logged where it has turned by more than ORIENTATION_TOLERANCE_RAD (0.11 deg) from
