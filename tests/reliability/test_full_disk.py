@@ -42,13 +42,13 @@ def _check_one_line(child_err: list[str], own: list[str], *must: str) -> None:
 
 
 def test_the_recording_over_the_size_limit_is_one_line(tmp_path: Path) -> None:
-    """2.3 MiB: every stage file up to fusion fits (pickles <= 1.9 MB), run.rrd (2.6 MB) does not. Before:
+    """1.95 MiB: every stage file up to fusion fits (pickles <= 1.8 MB), run.rrd (2.2 MB) does not. Before:
     rerun's file sink died ('File-writer thread shut down prematurely', exit 1) or waited for good."""
     out = tmp_path / "r"
     rc, child = run_child(
         ["run", str(DEMO), "--stop-after", "fusion", "-o", str(out)],
         timeout_s=240,
-        preexec_fn=_file_size_limit(int(2.3 * MIB)),
+        preexec_fn=_file_size_limit(int(1.95 * MIB)),
     )
     assert rc == 2, child.err
     _check_one_line(child.err, child.own_lines(), str(out / "run.rrd"), "File too large")
