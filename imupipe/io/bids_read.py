@@ -30,7 +30,7 @@ from imupipe.io.record import SensorRecord
 from imupipe.io.timebase import Lines, counters_from_time
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
 from imupipe.io.xsens_header import ExportHeader
-from imupipe.io.xsens_text import read_file_bytes
+from imupipe.io.xsens_text import map_or_read_file
 
 __all__ = ["MotionChannel", "MotionRecording", "find_motion_tsv", "read_bids_records", "read_motion_tsv"]
 
@@ -186,7 +186,7 @@ def read_motion_tsv(path: str | os.PathLike[str]) -> MotionRecording:
         raise InputFormatError(f"{p}: expected a Motion-BIDS file named *_motion.tsv")
     channels = _read_channels(sibling(p, "_channels.tsv"))
     sidecar, rate = _read_sidecar(sibling(p, "_motion.json"))
-    raw = read_file_bytes(p)
+    raw = map_or_read_file(p)
     names = [c.name for c in channels]
     pos, line_no = 0, 0
     while pos < len(raw):  # blank lines, then an optional header row (the standard has none)

@@ -26,8 +26,8 @@ from imupipe.io.record import SensorRecord
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
-from imupipe.io.xsens_header import ExportHeader
-from imupipe.io.xsens_text import read_file_bytes
+from imupipe.io.xsens_header import ExportHeader, FileBytes
+from imupipe.io.xsens_text import map_or_read_file
 
 __all__ = ["read_table", "validate_layout"]
 
@@ -96,12 +96,12 @@ def validate_layout(layout: TableLayout) -> None:
                 raise InputFormatError(f"{where}.{name}: expected three signs of +1 or -1, got {list(sign)}")
 
 
-def _line_end(raw: bytes, pos: int) -> int:
+def _line_end(raw: FileBytes, pos: int) -> int:
     end = raw.find(b"\n", pos)
     return len(raw) if end < 0 else end
 
 
-def _names_line(p: Path, raw: bytes, layout: TableLayout) -> tuple[int, int, str]:
+def _names_line(p: Path, raw: FileBytes, layout: TableLayout) -> tuple[int, int, str]:
     """(1-based line number of the column names, byte offset after them, the line)."""
     pos, line_no = 0, 0
     for _ in range(layout.skip_rows):
@@ -147,7 +147,7 @@ def _locate_bad_value(
 
 
 def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
-    raw = read_file_bytes(p)
+    raw = map_or_read_file(p)
     if _NON_SPACE.search(raw) is None:
         raise InputFormatError(f"{p}: empty file, expected a table with column names")
     names_line, data_start, line = _names_line(p, raw, layout)
