@@ -27,7 +27,7 @@ from imupipe.io.record import SIGNALS, SensorRecord, without_masked_rows
 from imupipe.io.streams import SyncedTrial
 from imupipe.io.sync import align_counters, gap_report, synced_sensor
 from imupipe.io.timebase import NOMINAL_REL_TOL
-from imupipe.io.xsens_text import read_export
+from imupipe.io.xsens_text import read_exports
 
 __all__ = [
     "assign_segments",
@@ -265,9 +265,7 @@ def read_trial(
         settings = read_opensense_settings(mapping_xml)
         prefix, frames = settings.trial_prefix, settings.name_of_sensor
     found = discover(source, prefix=prefix)
-    # Sequential: a thread pool (Arrow releases the GIL) measured slower on a loaded 2-CPU machine, and it would
-    # compete with the workers of ``imupipe batch``.
-    records = [read_export(f) for f in found.files]
+    records = read_exports(found.files)
     return select_and_synchronise(
         records,
         rate_hz=rate_hz,

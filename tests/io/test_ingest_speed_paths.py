@@ -1,0 +1,129 @@
+"""The faster ingestion paths give what the plain ones give: exports read in threads (the same records, in order,
+and the error of the first failing file), the delimiter proof counted in slices (the count of ``bytes.count``), and
+a mapped table or Motion-BIDS file (the same values as one read into memory)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from imupipe.errors import XsensFormatError
+from imupipe.io import xsens_block, xsens_text
+from imupipe.io.xsens_block import count_byte
+from imupipe.io.xsens_text import parse_workers, read_export, read_exports
+
+DEMO = Path(__file__).resolve().parents[2] / "datasets" / "demo"
+
+
+def _demo_files(tmp_path: Path) -> list[Path]:
+    files = []
+    for f in sorted(DEMO.glob("synth_*.txt")):
+        files.append(tmp_path / f.name)
+        shutil.copy(f, files[-1])
+    assert len(files) >= 3
+    return files
+
+
+def test_exports_read_in_threads_equal_the_ones_read_alone(tmp_path, monkeypatch):
+    files = _demo_files(tmp_path)
+    monkeypatch.setattr(xsens_text, "parse_workers", lambda n: min(n, 3))  # threads even on one CPU
+    threaded = read_exports(files)
+    assert [r.path for r in threaded] == [str(f) for f in files]
+    for rec, f in zip(threaded, files, strict=True):
+        alone = read_export(f)
+        assert rec.device_id == alone.device_id
+        np.testing.assert_array_equal(rec.counter, alone.counter)
+        for name in (
+            "acc_in_sensor_mps2",
+            "gyr_in_sensor_rad_s",
+            "mag_in_sensor_au",
+            "global_from_sensor_quat_wxyz",
+        ):
+            np.testing.assert_array_equal(getattr(rec, name), getattr(alone, name))
+
+
+def test_threaded_read_raises_the_first_failing_file_in_order(tmp_path, monkeypatch):
+    files = _demo_files(tmp_path)
+    monkeypatch.setattr(xsens_text, "parse_workers", lambda n: min(n, 3))
+    for f in files[1:]:  # every file but the first broken: the message names the second one
+        text = f.read_bytes().splitlines(keepends=True)
+        f.write_bytes(b"".join(text[:-3]) + b"12\tx\n" + b"".join(text[-2:]))
+    with pytest.raises(XsensFormatError) as info:
+        read_exports(files)
+    assert str(info.value).startswith(f"{files[1]}: line ")
+
+
+def test_parse_workers_is_bounded_by_files_cpus_and_the_cap():
+    assert parse_workers(0) == 1 and parse_workers(1) == 1
+    assert 1 <= parse_workers(100) <= xsens_text.MAX_READ_WORKERS
+    assert parse_workers(2) <= 2
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    data=st.binary(max_size=3000),
+    start=st.integers(0, 3000),
+    length=st.integers(0, 3000),
+    byte=st.sampled_from([9, 44, 59, 32, 0, 255]),
+    slice_bytes=st.sampled_from([1, 7, 64, 1 << 18]),
+)
+def test_count_byte_equals_bytes_count(data, start, length, byte, slice_bytes):
+    start = min(start, len(data))
+    end = min(start + length, len(data))
+    old = xsens_block._COUNT_SLICE_BYTES
+    xsens_block._COUNT_SLICE_BYTES = slice_bytes
+    try:
+        assert count_byte(data, start, end, byte) == data[start:end].count(bytes([byte]))
+    finally:
+        xsens_block._COUNT_SLICE_BYTES = old
+
+
+@pytest.mark.parametrize("kind", ["table", "bids"])
+def test_a_mapped_file_reads_as_the_same_file_in_memory(tmp_path, monkeypatch, kind):
+    """The readers map a plain file; read into memory instead (as a ``.gz`` is), the records are the same, masked
+    rows and warnings included (one impossible value and a cut last line make sure both are exercised)."""
+    from format_fixtures import vendor_layout, vendor_table
+
+    from imupipe.io import bids_read, table
+    from imupipe.io.bids_write import raw_channels, write_motion_bids
+    from imupipe.io.table import read_table
+    from imupipe.io.trial import read_trial
+
+    trial = read_trial(sorted(DEMO.glob("synth_*.txt")))
+    if kind == "table":
+        path = vendor_table(trial, tmp_path / "t.csv", rows=400)
+        layout = vendor_layout(trial)
+        module, read = table, lambda: read_table(path, layout)
+    else:
+        path = write_motion_bids(tmp_path, trial.time_s, raw_channels(trial), trial.rate_hz)
+        module, read = bids_read, lambda: bids_read.read_bids_records(path)
+    lines = path.read_bytes().splitlines(keepends=True)
+    sep = b";" if kind == "table" else b"\t"
+    fields = lines[100].split(sep)
+    fields[5] = b"1e300"  # an impossible value: masked, with a warning naming the line
+    lines[100] = sep.join(fields)
+    text = b"".join(lines).rstrip(b"\n")
+    last = text.rfind(b"\n") + 1
+    path.write_bytes(text[: last + (len(text) - last) // 2])  # the last line cut half-way
+    mapped = read()
+    assert any("cut" in w for r in mapped for w in r.warnings)
+    assert any(r.masked_rows.size for r in mapped)
+    monkeypatch.setattr(module, "map_or_read_file", xsens_text.read_file_bytes)
+    in_memory = read()
+    assert len(mapped) == len(in_memory)
+    for a, b in zip(mapped, in_memory, strict=True):
+        assert a.device_id == b.device_id and a.warnings == b.warnings
+        np.testing.assert_array_equal(a.counter, b.counter)
+        np.testing.assert_array_equal(a.masked_rows, b.masked_rows)
+        for name in (
+            "acc_in_sensor_mps2",
+            "gyr_in_sensor_rad_s",
+            "mag_in_sensor_au",
+            "global_from_sensor_quat_wxyz",
+        ):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
