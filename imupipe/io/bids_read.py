@@ -13,6 +13,7 @@ The ``*_motion.tsv`` has no header row (a first row repeating the channel names 
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import json
 import os
@@ -28,6 +29,7 @@ from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import SensorRecord
 from imupipe.io.timebase import Lines, counters_from_time
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
 from imupipe.io.xsens_header import ExportHeader
 from imupipe.io.xsens_text import map_or_read_file
@@ -302,78 +304,97 @@ def read_bids_records(source: str | os.PathLike[str]) -> list[SensorRecord]:
         counter, timing = counters_from_time(path, t, lines, rec.channels[latency[0]].name, rate, float(t[0]))
     else:
         counter = np.arange(n, dtype=np.int64)
-    out: list[SensorRecord] = []
-    for point, streams in groups.items():
-        columns = [j for comps in streams.values() for j in comps.values()]
-        empty = np.isnan(rec.data[:, columns[0]])
-        for j in columns[1:]:
-            empty &= np.isnan(rec.data[:, j])
-        if empty.all():
-            continue
-        present = np.flatnonzero(~empty)
-        blocks: dict[str, np.ndarray] = {}
-        for stream, comps in streams.items():
-            want = _QUAT if stream == "Quat" else _AXES
-            missing = [c for c in want if c not in comps]
-            if missing:
-                raise InputFormatError(
-                    f"{channels_path}: tracked point {point}: {stream} channels lack component(s) {', '.join(missing)}"
-                )
-            block = np.empty((present.size, len(want)))  # one gather per channel (columns are contiguous)
-            for k, c in enumerate(want):
-                block[:, k] = rec.data[:, comps[c]] if present.size == n else rec.data[present, comps[c]]
-            if stream != "Quat":
-                ch = rec.channels[comps["x"]]
-                if stream == "Mag":
-                    scale = (
-                        1.0
-                        if ch.units.strip().lower() in _ARBITRARY
-                        else _scale(ch, _MAG_UNITS, "MAGN", channels_path)
-                    )
-                else:
-                    scale = _scale(ch, _ACC_UNITS if stream == "Acc" else _GYR_UNITS, ch.type, channels_path)
-                block *= scale
-            blocks[stream] = block
+    header = {k: str(v) for k, v in rec.sidecar.items() if isinstance(v, str | int | float)}
 
-        def line_of(row: int, present: np.ndarray = present) -> int:
-            return lines[int(present[row])]
+    def point_record(item: tuple[str, dict[str, dict[str, int]]]) -> SensorRecord | None:
+        return _point_record(rec, item[0], item[1], counter, lines, channels_path, header, timing)
 
-        quat = blocks.pop("Quat", None)
-        bad = unit_quaternion_check(
-            quat,
-            lambda row: f"{path}: line {line_of(row)}",
-            f"tracked point {point}: ORNT quat_w..z is not a unit quaternion",
-        )
-        labels = {k: [rec.channels[streams[k][c]].name for c in _AXES] for k in blocks}
-        masked_rows, warnings = mask_record(
-            path, blocks, quat, bad, line_of, who=f"tracked point {point}: ", labels=labels
-        )
-        names = tuple(rec.channels[j].name for s in streams.values() for j in s.values())
-        out.append(
-            SensorRecord(
-                path=str(path),
-                device_id=_NOT_IN_NAME.sub("_", point).strip("_") or "point",
-                counter_raw=counter[present],
-                counter=counter[present],
-                columns=names,
-                data={},
-                rate_hz=rate,
-                header={k: str(v) for k, v in rec.sidecar.items() if isinstance(v, str | int | float)},
-                header_layout="bids",
-                delimiter="\t",
-                acc_in_sensor_mps2=blocks.get("Acc"),
-                gyr_in_sensor_rad_s=blocks.get("Gyr"),
-                mag_in_sensor_au=blocks.get("Mag"),
-                global_from_sensor_quat_wxyz=quat,
-                orientation_source="Quat" if quat is not None else None,
-                warnings=(*(rec.warnings if not out else ()), *warnings),
-                device_id_source="tracked point",
-                counter_wraps=False,
-                rate_source="sidecar",
-                timing=timing,
-                masked_rows=masked_rows,
-            )
-        )
+    # Tracked points in threads (numpy releases the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
+    out = [r for r in map_ordered(point_record, list(groups.items())) if r is not None]
+    if out and rec.warnings:  # the file's own warnings (a cut last line) go with its first record, once
+        out[0] = dataclasses.replace(out[0], warnings=(*rec.warnings, *out[0].warnings))
     if not out:
         raise InputFormatError(f"{path}: every row of every tracked point is n/a")
     return out
+
+
+def _point_record(
+    rec: MotionRecording,
+    point: str,
+    streams: dict[str, dict[str, int]],
+    counter: np.ndarray,
+    lines: Lines,
+    channels_path: Path,
+    header: dict[str, str],
+    timing: dict[str, float],
+) -> SensorRecord | None:
+    """One tracked point's record (None when every row of its channels is n/a)."""
+    path, n = rec.path, rec.data.shape[0]
+    columns = [j for comps in streams.values() for j in comps.values()]
+    empty = np.isnan(rec.data[:, columns[0]])
+    for j in columns[1:]:
+        empty &= np.isnan(rec.data[:, j])
+    if empty.all():
+        return None
+    present = np.flatnonzero(~empty)
+    blocks: dict[str, np.ndarray] = {}
+    for stream, comps in streams.items():
+        want = _QUAT if stream == "Quat" else _AXES
+        missing = [c for c in want if c not in comps]
+        if missing:
+            raise InputFormatError(
+                f"{channels_path}: tracked point {point}: {stream} channels lack component(s) {', '.join(missing)}"
+            )
+        block = np.empty((present.size, len(want)))  # one gather per channel (columns are contiguous)
+        for k, c in enumerate(want):
+            block[:, k] = rec.data[:, comps[c]] if present.size == n else rec.data[present, comps[c]]
+        if stream != "Quat":
+            ch = rec.channels[comps["x"]]
+            if stream == "Mag":
+                scale = (
+                    1.0
+                    if ch.units.strip().lower() in _ARBITRARY
+                    else _scale(ch, _MAG_UNITS, "MAGN", channels_path)
+                )
+            else:
+                scale = _scale(ch, _ACC_UNITS if stream == "Acc" else _GYR_UNITS, ch.type, channels_path)
+            block *= scale
+        blocks[stream] = block
+
+    def line_of(row: int) -> int:
+        return lines[int(present[row])]
+
+    quat = blocks.pop("Quat", None)
+    bad = unit_quaternion_check(
+        quat,
+        lambda row: f"{path}: line {line_of(row)}",
+        f"tracked point {point}: ORNT quat_w..z is not a unit quaternion",
+    )
+    labels = {k: [rec.channels[streams[k][c]].name for c in _AXES] for k in blocks}
+    masked_rows, warnings = mask_record(
+        path, blocks, quat, bad, line_of, who=f"tracked point {point}: ", labels=labels
+    )
+    names = tuple(rec.channels[j].name for s in streams.values() for j in s.values())
+    return SensorRecord(
+        path=str(path),
+        device_id=_NOT_IN_NAME.sub("_", point).strip("_") or "point",
+        counter_raw=counter[present],
+        counter=counter[present],
+        columns=names,
+        data={},
+        rate_hz=rec.sampling_frequency_hz,
+        header=dict(header),
+        header_layout="bids",
+        delimiter="\t",
+        acc_in_sensor_mps2=blocks.get("Acc"),
+        gyr_in_sensor_rad_s=blocks.get("Gyr"),
+        mag_in_sensor_au=blocks.get("Mag"),
+        global_from_sensor_quat_wxyz=quat,
+        orientation_source="Quat" if quat is not None else None,
+        warnings=tuple(warnings),
+        device_id_source="tracked point",
+        counter_wraps=False,
+        rate_source="sidecar",
+        timing=timing,
+        masked_rows=masked_rows,
+    )

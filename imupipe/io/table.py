@@ -25,6 +25,7 @@ from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import SensorRecord
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
 from imupipe.io.xsens_header import ExportHeader, FileBytes
 from imupipe.io.xsens_text import map_or_read_file
@@ -354,21 +355,22 @@ def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = Non
         rate = float(rate_hz) if rate_hz is not None else None
         counters = {f: _integer_counter(f, t.values[clock], t.lines, clock) for f, t in parsed.items()}
         timings = {f: {} for f in parsed}
-    # The file's own warnings (a cut last line) go with its first sensor, once.
-    return [
-        _record(
-            parsed[path],
-            s,
+    # The file's own warnings (a cut last line) go with its first sensor, once. Sensors in threads (numpy releases
+    # the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
+    jobs = [(path, i, s) for path, sensors in by_file.items() for i, s in enumerate(sensors)]
+    return map_ordered(
+        lambda job: _record(
+            parsed[job[0]],
+            job[2],
             layout,
-            counters[path],
+            counters[job[0]],
             rate,
             rate_source,
-            timings[path],
-            parsed[path].warnings if i == 0 else (),
-        )
-        for path, sensors in by_file.items()
-        for i, s in enumerate(sensors)
-    ]
+            timings[job[0]],
+            parsed[job[0]].warnings if job[1] == 0 else (),
+        ),
+        jobs,
+    )
 
 
 def _integer_counter(p: Path, values: np.ndarray, lines: Lines, name: str) -> np.ndarray:

@@ -27,6 +27,7 @@ from imupipe.io.record import SIGNALS, SensorRecord, without_masked_rows
 from imupipe.io.streams import SyncedTrial
 from imupipe.io.sync import align_counters, gap_report, synced_sensor
 from imupipe.io.timebase import NOMINAL_REL_TOL
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_text import read_exports
 
 __all__ = [
@@ -195,10 +196,12 @@ def synchronise(
             f"the sensors' counter ranges do not overlap: {late.path} starts at counter {lo} after {early.path} "
             f"ends at {hi} (sample {lo - hi} later); they are not one recording, or a counter reset between them"
         )
-    synced = {
-        u.device_id: synced_sensor(u, c, lo, hi, max_interp_gap)
-        for u, c in zip(usable, usable_counters, strict=True)
-    }
+    # Sensors in threads (numpy releases the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
+    placed = map_ordered(
+        lambda job: synced_sensor(job[0], job[1], lo, hi, max_interp_gap),
+        list(zip(usable, usable_counters, strict=True)),
+    )
+    synced = {s.device_id: s for s in placed}
     frame, header_frame, frame_warnings = global_frame_of(ordered, synced)
     common = np.arange(lo, hi + 1, dtype=np.int64)
     mapping = dict(segment_of or {})

@@ -17,7 +17,6 @@ import os
 import re
 import zlib
 from collections.abc import Sequence
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -26,6 +25,7 @@ from imupipe.errors import XsensFormatError
 from imupipe.io.plausible import mask_record
 from imupipe.io.record import SensorRecord
 from imupipe.io.sync import counter_from_column, unwrap_counter
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, drop_cut_last_line, read_with_arrow, read_with_pandas
 from imupipe.io.xsens_columns import (
     COLUMN_GROUPS,
@@ -65,8 +65,6 @@ _DOT_TICKS_PER_S = 1_000_000.0
 _NON_SPACE = re.compile(rb"\S")
 _NOT_IN_NAME = re.compile(r"[^A-Za-z0-9_.-]+")
 _TEXT_SUFFIXES = (".txt", ".csv", ".tsv")
-#: Most threads :func:`read_exports` reads files with (pandas' parallel reader stops at 6).
-MAX_READ_WORKERS = 4
 
 
 def orientation_wxyz(record: SensorRecord, source: str) -> np.ndarray:
@@ -217,35 +215,15 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
     return record
 
 
-def parse_workers(n_files: int) -> int:
-    """Threads to read ``n_files`` exports with: the CPUs this process may use (affinity), at most
-    :data:`MAX_READ_WORKERS` and ``n_files``; at least 1."""
-    try:
-        cpus = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):  # pragma: no cover - not Linux
-        cpus = os.cpu_count() or 1
-    return max(1, min(n_files, cpus, MAX_READ_WORKERS))
-
-
 def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
-    """:func:`read_export` of each file, in the order given, read in :func:`parse_workers` threads (Arrow's parse
-    and most of numpy's work release the GIL): on 2 idle CPUs 4 exports of 7.8 MB take about half the time of one
-    thread, as ``pandas.read_csv`` does with its own threads. Each file is read alone, so the records are the same
-    as in one thread; an error is that of the first failing file in the order given.
+    """:func:`read_export` of each file, in the order given, read in threads (:mod:`~imupipe.io.workers`: Arrow's
+    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own. Each
+    file is read alone, so the records are those of one thread.
 
     Raises:
         XsensFormatError: As :func:`read_export`, for the first file in ``paths`` that fails.
     """
-    workers = parse_workers(len(paths))
-    if workers == 1:
-        return [read_export(f) for f in paths]
-    with ThreadPoolExecutor(max_workers=workers, thread_name_prefix="imupipe-read") as pool:
-        futures = [pool.submit(read_export, f) for f in paths]
-        try:
-            return [f.result() for f in futures]
-        finally:
-            for f in futures:
-                f.cancel()  # after an error: the files not started are not read
+    return map_ordered(read_export, paths)
 
 
 def _read_mapped(p: Path) -> SensorRecord | None:

@@ -8,14 +8,16 @@ import shutil
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from imupipe.errors import XsensFormatError
-from imupipe.io import xsens_block, xsens_text
+from imupipe.io import workers, xsens_block, xsens_text
+from imupipe.io.workers import map_ordered, worker_count
 from imupipe.io.xsens_block import count_byte
-from imupipe.io.xsens_text import parse_workers, read_export, read_exports
+from imupipe.io.xsens_text import read_export, read_exports
 
 DEMO = Path(__file__).resolve().parents[2] / "datasets" / "demo"
 
@@ -31,7 +33,7 @@ def _demo_files(tmp_path: Path) -> list[Path]:
 
 def test_exports_read_in_threads_equal_the_ones_read_alone(tmp_path, monkeypatch):
     files = _demo_files(tmp_path)
-    monkeypatch.setattr(xsens_text, "parse_workers", lambda n: min(n, 3))  # threads even on one CPU
+    monkeypatch.setattr(workers, "worker_count", lambda n: min(n, 3))  # threads even on one CPU
     threaded = read_exports(files)
     assert [r.path for r in threaded] == [str(f) for f in files]
     for rec, f in zip(threaded, files, strict=True):
@@ -49,7 +51,7 @@ def test_exports_read_in_threads_equal_the_ones_read_alone(tmp_path, monkeypatch
 
 def test_threaded_read_raises_the_first_failing_file_in_order(tmp_path, monkeypatch):
     files = _demo_files(tmp_path)
-    monkeypatch.setattr(xsens_text, "parse_workers", lambda n: min(n, 3))
+    monkeypatch.setattr(workers, "worker_count", lambda n: min(n, 3))
     for f in files[1:]:  # every file but the first broken: the message names the second one
         text = f.read_bytes().splitlines(keepends=True)
         f.write_bytes(b"".join(text[:-3]) + b"12\tx\n" + b"".join(text[-2:]))
@@ -58,10 +60,34 @@ def test_threaded_read_raises_the_first_failing_file_in_order(tmp_path, monkeypa
     assert str(info.value).startswith(f"{files[1]}: line ")
 
 
-def test_parse_workers_is_bounded_by_files_cpus_and_the_cap():
-    assert parse_workers(0) == 1 and parse_workers(1) == 1
-    assert 1 <= parse_workers(100) <= xsens_text.MAX_READ_WORKERS
-    assert parse_workers(2) <= 2
+def test_worker_count_is_bounded_by_tasks_cpus_and_the_cap():
+    assert worker_count(0) == 1 and worker_count(1) == 1
+    assert 1 <= worker_count(100) <= workers.MAX_WORKERS
+    assert worker_count(2) <= 2
+    with pd.option_context("mode.max_threads", 1):  # pandas' knob sets both
+        assert worker_count(100) == 1
+    with pd.option_context("mode.max_threads", 3):
+        assert worker_count(100) == 3 and worker_count(2) == 2
+
+
+def test_map_ordered_keeps_the_order_and_raises_the_first_failure_in_order():
+    import threading
+    import time
+
+    seen: set[str] = set()
+
+    def slow_square(x: int) -> int:
+        seen.add(threading.current_thread().name)
+        time.sleep(0.002 * (5 - x % 5))  # later items finish first
+        if x in (3, 6):
+            raise ValueError(f"item {x}")
+        return x * x
+
+    assert map_ordered(slow_square, [0, 1, 2], workers=3) == [0, 1, 4]
+    assert len(seen) > 1  # really in threads
+    with pytest.raises(ValueError, match="item 3"):
+        map_ordered(slow_square, list(range(8)), workers=3)
+    assert map_ordered(slow_square, [], workers=3) == []
 
 
 @settings(max_examples=60, deadline=None)
@@ -127,3 +153,41 @@ def test_a_mapped_file_reads_as_the_same_file_in_memory(tmp_path, monkeypatch, k
             "global_from_sensor_quat_wxyz",
         ):
             np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
+@pytest.mark.parametrize("kind", ["table", "bids", "xsens"])
+def test_a_trial_read_in_threads_equals_the_one_read_in_one_thread(tmp_path, monkeypatch, kind):
+    """Sensors (and files) in threads or in one: the same synchronised trial, bit for bit."""
+    from format_fixtures import vendor_layout, vendor_table
+
+    from imupipe.io.bids_write import raw_channels, write_motion_bids
+    from imupipe.io.recording import read_recording
+    from imupipe.io.trial import read_trial
+
+    files = _demo_files(tmp_path)
+    trial = read_trial(files)
+    if kind == "table":
+        path, layout = vendor_table(trial, tmp_path / "t.csv"), vendor_layout(trial)
+    elif kind == "bids":
+        path, layout = (
+            write_motion_bids(tmp_path / "bids", trial.time_s, raw_channels(trial), trial.rate_hz),
+            None,
+        )
+    else:
+        path, layout = tmp_path, None
+    with pd.option_context("mode.max_threads", 1):
+        alone = read_recording(path, table=layout)
+    monkeypatch.setattr(workers, "worker_count", lambda n: min(n, 3))
+    threaded = read_recording(path, table=layout)
+    assert list(threaded.sensors) == list(alone.sensors) and threaded.warnings == alone.warnings
+    np.testing.assert_array_equal(threaded.counter, alone.counter)
+    for dev, s in alone.sensors.items():
+        t = threaded.sensors[dev]
+        np.testing.assert_array_equal(t.valid, s.valid)
+        for name in (
+            "acc_in_sensor_mps2",
+            "gyr_in_sensor_rad_s",
+            "mag_in_sensor_au",
+            "global_from_sensor_quat_wxyz",
+        ):
+            np.testing.assert_array_equal(getattr(t, name), getattr(s, name))
