@@ -56,7 +56,9 @@ def measure_rate(p: Path, t_s: np.ndarray, lines: Lines, name: str) -> float:
     step = float(np.median(np.diff(t_s)))
     slot = np.concatenate([[0.0], np.cumsum(np.maximum(np.round(np.diff(t_s) / step), 1.0))])
     dk = slot - slot.mean()
-    period = float(np.dot(dk, t_s - t_s.mean()) / np.dot(dk, dk))
+    # einsum, not np.dot: a 1-D dot goes to BLAS, whose threads (when OPENBLAS_NUM_THREADS is not 1) cost 1-12 ms
+    # to wake on a loaded machine for 60,000 samples, and sum in an order that depends on their count.
+    period = float(np.einsum("i,i->", dk, t_s - t_s.mean()) / np.einsum("i,i->", dk, dk))
     rate = 1.0 / period
     if abs(rate - round(rate)) <= NOMINAL_REL_TOL * rate:
         rate = float(round(rate))
