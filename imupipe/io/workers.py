@@ -16,10 +16,12 @@ from typing import TypeVar
 
 import pandas as pd
 
-__all__ = ["MAX_WORKERS", "map_ordered", "worker_count"]
+__all__ = ["MAX_WORKERS", "beside", "map_ordered", "worker_count"]
 
 T = TypeVar("T")
 R = TypeVar("R")
+A = TypeVar("A")
+B = TypeVar("B")
 
 #: Most threads a read runs its pieces in (pandas' parallel reader stops at 6).
 MAX_WORKERS = 4
@@ -56,3 +58,18 @@ def map_ordered(fn: Callable[[T], R], items: Sequence[T], *, workers: int | None
         finally:
             for f in futures:
                 f.cancel()
+
+
+def beside(background: Callable[[], A], foreground: Callable[[], B]) -> tuple[B, A]:
+    """``(foreground(), background())``, the two computed at once (``background`` in a thread) when
+    :func:`worker_count` allows two threads; one after the other otherwise.
+
+    Raises:
+        Exception: What ``foreground`` raises (after ``background`` has finished), else what ``background`` raises.
+    """
+    if worker_count(2) < 2:
+        return foreground(), background()
+    with ThreadPoolExecutor(max_workers=1, thread_name_prefix="imupipe-read") as pool:
+        future = pool.submit(background)
+        result = foreground()
+        return result, future.result()

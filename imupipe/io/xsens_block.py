@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
+from imupipe.io.workers import beside
 from imupipe.io.xsens_columns import COLUMN_GROUPS
 from imupipe.io.xsens_header import DELIMITER_NAMES, ExportHeader, FileBytes
 
@@ -35,6 +36,8 @@ _ARROW_BLOCK_BYTES = 1 << 26
 _ARROW_THREADS = False
 #: Slice of a block compared at once by :func:`count_byte` [bytes]: its mask stays in the CPU cache.
 _COUNT_SLICE_BYTES = 1 << 18
+#: Blocks from this size [bytes] are counted in a thread beside pandas' parse (:func:`read_block_fast`).
+_COUNT_BESIDE_BYTES = 1 << 20
 
 
 def _line_bounds(arr: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -294,22 +297,35 @@ def read_block_fast(
         source.seek(h.data_start)
     else:
         source = io.BytesIO(bytes(raw[h.data_start : h.data_end]))
-    try:
-        frame = pd.read_csv(
-            source,
-            skiprows=skiprows,
-            sep=h.delimiter,
-            decimal=decimal,
-            header=None,
-            names=names,
-            quoting=csv.QUOTE_NONE,
-            skip_blank_lines=True,
-            skipinitialspace=f"{h.delimiter} ".encode() in head,
-            engine="c",
-        )
-    except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
-        return None
-    if count_byte(raw, h.data_start, h.data_end, sep[0]) != (len(names) - 1) * len(frame):
+
+    def parse() -> pd.DataFrame | None:
+        try:
+            return pd.read_csv(
+                source,
+                skiprows=skiprows,
+                sep=h.delimiter,
+                decimal=decimal,
+                header=None,
+                names=names,
+                quoting=csv.QUOTE_NONE,
+                skip_blank_lines=True,
+                skipinitialspace=f"{h.delimiter} ".encode() in head,
+                engine="c",
+            )
+        except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
+            return None
+
+    def count() -> int:
+        return count_byte(raw, h.data_start, h.data_end, sep[0])
+
+    # A large block is counted while pandas parses it (numpy's compare releases the GIL): the count then costs
+    # no wall time where pandas leaves a CPU idle (its serial phases).
+    if h.data_end - h.data_start >= _COUNT_BESIDE_BYTES:
+        frame, delimiters = beside(count, parse)
+    else:
+        frame = parse()
+        delimiters = count() if frame is not None else 0
+    if frame is None or delimiters != (len(names) - 1) * len(frame):
         return None
     if trailing:
         if not frame["__trailing__"].isna().all():

@@ -191,3 +191,56 @@ def test_a_trial_read_in_threads_equals_the_one_read_in_one_thread(tmp_path, mon
             "global_from_sensor_quat_wxyz",
         ):
             np.testing.assert_array_equal(getattr(t, name), getattr(s, name))
+
+
+def test_beside_returns_both_and_raises_the_foreground_error_first():
+    import threading
+
+    names: list[str] = []
+
+    def background() -> int:
+        names.append(threading.current_thread().name)
+        return 7
+
+    assert workers.beside(background, lambda: "parsed") == ("parsed", 7)
+
+    def broken() -> str:
+        raise ValueError("foreground")
+
+    with pytest.raises(ValueError, match="foreground"):
+        workers.beside(background, broken)
+    with pytest.raises(ZeroDivisionError):
+        workers.beside(lambda: 1 // 0, lambda: "parsed")
+    with pd.option_context("mode.max_threads", 1):
+        assert workers.beside(background, lambda: "alone") == ("alone", 7)
+    assert names[-1] == threading.current_thread().name  # one thread: in the caller's
+
+
+@pytest.mark.parametrize("row", [5, 15_000, 29_999])
+def test_a_short_row_in_a_block_counted_beside_the_parse_is_named(tmp_path, monkeypatch, row):
+    """A block of more than 1 MB is counted in a thread while pandas parses it: a row one field short (pandas fills
+    it with NaN) still fails the proof, and the precise path names its line."""
+    from imupipe.errors import InputFormatError
+    from imupipe.io.table import read_table
+    from imupipe.io.table_layout import TableLayout, TableSensor
+
+    monkeypatch.setattr(workers, "worker_count", lambda n: min(n, 2))
+    rng = np.random.default_rng(row)
+    values = rng.normal(size=(30_000, 6))
+    lines = [b"time,ax,ay,az,gx,gy,gz\n"]
+    lines += [
+        (f"{k / 100:.2f}," + ",".join(f"{v:.6f}" for v in r) + "\n").encode() for k, r in enumerate(values)
+    ]
+    assert sum(map(len, lines)) > xsens_block._COUNT_BESIDE_BYTES
+    layout = TableLayout(
+        sensors=(TableSensor("imu", acc=("ax", "ay", "az"), gyr=("gx", "gy", "gz")),), delimiter=","
+    )
+    path = tmp_path / "t.csv"
+    path.write_bytes(b"".join(lines))
+    (rec,) = read_table(path, layout)
+    np.testing.assert_allclose(rec.acc_in_sensor_mps2, values[:, :3], atol=5e-7)
+    lines[1 + row] = lines[1 + row].rsplit(b",", 1)[0] + b"\n"  # the last field dropped
+    path.write_bytes(b"".join(lines))
+    with pytest.raises(InputFormatError) as info:
+        read_table(path, layout)
+    assert str(info.value) == f"{path}: line {row + 2}: 6 comma-separated fields, expected 7"
