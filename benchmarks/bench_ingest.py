@@ -5,7 +5,8 @@ with :func:`imupipe.io.xsens_text.write_mt_export` into a temporary folder. ``re
 checks, typed parse, counter unwrap, synchronisation, frame detection) is timed against ``pandas.read_csv`` of the
 same files with only the header lines skipped. Prints both times and ``ratio = pandas_time / ours`` (best of
 ``REPEATS`` interleaved runs, wall clock; target >= 0.8), the same ratio in CPU time, and the medians over the
-rounds of the per-round ratios (wall and CPU), the figures least moved by the load of a shared machine.
+rounds of the per-round ratios (wall and CPU), the figures least moved by the load of a shared machine, and the
+load average when the comparison ended.
 
 The same trial is then written as a column-mapped table (one CSV: a time column, a seat force plate's six channels
 and every sensor's Acc, Gyr, Mag, Quat columns, empty cells where a packet was dropped) and as a Motion-BIDS recording, and ``read_recording`` of each
@@ -17,6 +18,7 @@ Run: ``python benchmarks/bench_ingest.py``.
 
 from __future__ import annotations
 
+import os
 import statistics
 import tempfile
 import time
@@ -101,9 +103,11 @@ def _compare(label: str, plain, ours) -> dict[str, float]:
     pandas_s, ours_s = min(t[0] for t in pandas_times), min(t[0] for t in ours_times)
     cpu = min(t[1] for t in pandas_times) / min(t[1] for t in ours_times)
     median = statistics.median(p[0] / o[0] for p, o in zip(pandas_times, ours_times, strict=True))
+    median_cpu = statistics.median(p[1] / o[1] for p, o in zip(pandas_times, ours_times, strict=True))
     print(
         f"bench_ingest {label}: pandas.read_csv {pandas_s * 1e3:.1f} ms, read_recording {ours_s * 1e3:.1f} ms, "
-        f"ratio pandas/ours = {pandas_s / ours_s:.2f} (target >= 0.8); CPU-time ratio {cpu:.2f}; median wall {median:.2f}"
+        f"ratio pandas/ours = {pandas_s / ours_s:.2f} (target >= 0.8); CPU-time ratio {cpu:.2f}; "
+        f"median of {REPEATS} rounds: wall {median:.2f}, CPU {median_cpu:.2f}; {_load()}"
     )
     return {
         f"{label}_pandas_s": pandas_s,
@@ -111,7 +115,13 @@ def _compare(label: str, plain, ours) -> dict[str, float]:
         f"{label}_ratio": pandas_s / ours_s,
         f"{label}_cpu_ratio": cpu,
         f"{label}_median_ratio": median,
+        f"{label}_median_cpu_ratio": median_cpu,
     }
+
+
+def _load() -> str:
+    """The 1-minute load average and the CPU count: the wall ratios mean little on a loaded machine."""
+    return f"load {os.getloadavg()[0]:.2f} on {os.cpu_count()} CPUs"
 
 
 def other_formats(folder: Path) -> dict[str, float]:
@@ -165,7 +175,7 @@ def main() -> dict[str, float]:
         f"bench_ingest: {len(paths)} sensors x {DURATION_S / 60:.0f} min @ {RATE_HZ:g} Hz ({n_rows} rows): "
         f"pandas.read_csv {pandas_s * 1e3:.1f} ms, read_trial {ours_s * 1e3:.1f} ms, "
         f"ratio pandas/ours = {ratio:.2f} (target >= 0.8); CPU-time ratio {pandas_cpu_s / ours_cpu_s:.2f}; "
-        f"median of {REPEATS} rounds: wall {median_ratio:.2f}, CPU {median_cpu_ratio:.2f}"
+        f"median of {REPEATS} rounds: wall {median_ratio:.2f}, CPU {median_cpu_ratio:.2f}; {_load()}"
     )
     return {
         "pandas_s": pandas_s,

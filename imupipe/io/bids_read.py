@@ -205,7 +205,9 @@ def read_motion_tsv(path: str | os.PathLike[str]) -> MotionRecording:
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise InputFormatError(f"{p}: no data rows")
     fast = read_block_fast(raw, h, path=p)
-    if fast is not None and all(fast[n].dtype.kind in "fiu" for n in names):
+    if fast is not None and all(
+        d.kind in "fiu" for d in fast.dtypes
+    ):  # the dtypes at once: no Series per column
         values = fast.to_numpy(dtype=np.float64)
         return MotionRecording(p, channels, values, rate, sidecar, LineNumbers(raw, h), tuple(warnings))
     data = raw[h.data_start : h.data_end]

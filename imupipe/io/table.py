@@ -174,7 +174,10 @@ def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise InputFormatError(f"{p}: no data rows after the column names (line {names_line})")
     fast = read_block_fast(raw, h, decimal=layout.decimal, path=p)
-    if fast is not None and all(fast[c].dtype.kind in "fiu" for c in wanted):
+    kinds = dict(zip(fast.columns, (d.kind for d in fast.dtypes), strict=True)) if fast is not None else {}
+    if fast is not None and all(
+        kinds[c] in "fiu" for c in wanted
+    ):  # the dtypes at once: no Series per column
         values = {c: fast[c].to_numpy(dtype=np.float64) for c in wanted}
         return _Parsed(p, tuple(names), delimiter, values, LineNumbers(raw, h), tuple(warnings))
     data = raw[h.data_start : h.data_end]
