@@ -22,6 +22,15 @@ from imupipe.io.xsens_text import read_export, read_exports
 DEMO = Path(__file__).resolve().parents[2] / "datasets" / "demo"
 
 
+SIGNALS = ("acc_in_sensor_mps2", "gyr_in_sensor_rad_s", "mag_in_sensor_au", "global_from_sensor_quat_wxyz")
+
+
+def _same_signals(a: object, b: object) -> None:
+    """Two records (or synchronised sensors) hold the same signals, bit for bit."""
+    for name in SIGNALS:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+
+
 def _demo_files(tmp_path: Path) -> list[Path]:
     files = []
     for f in sorted(DEMO.glob("synth_*.txt")):
@@ -40,13 +49,7 @@ def test_exports_read_in_threads_equal_the_ones_read_alone(tmp_path, monkeypatch
         alone = read_export(f)
         assert rec.device_id == alone.device_id
         np.testing.assert_array_equal(rec.counter, alone.counter)
-        for name in (
-            "acc_in_sensor_mps2",
-            "gyr_in_sensor_rad_s",
-            "mag_in_sensor_au",
-            "global_from_sensor_quat_wxyz",
-        ):
-            np.testing.assert_array_equal(getattr(rec, name), getattr(alone, name))
+        _same_signals(rec, alone)
 
 
 def test_threaded_read_raises_the_first_failing_file_in_order(tmp_path, monkeypatch):
@@ -146,13 +149,7 @@ def test_a_mapped_file_reads_as_the_same_file_in_memory(tmp_path, monkeypatch, k
         assert a.device_id == b.device_id and a.warnings == b.warnings
         np.testing.assert_array_equal(a.counter, b.counter)
         np.testing.assert_array_equal(a.masked_rows, b.masked_rows)
-        for name in (
-            "acc_in_sensor_mps2",
-            "gyr_in_sensor_rad_s",
-            "mag_in_sensor_au",
-            "global_from_sensor_quat_wxyz",
-        ):
-            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        _same_signals(a, b)
 
 
 @pytest.mark.parametrize("kind", ["table", "bids", "xsens"])
@@ -184,13 +181,7 @@ def test_a_trial_read_in_threads_equals_the_one_read_in_one_thread(tmp_path, mon
     for dev, s in alone.sensors.items():
         t = threaded.sensors[dev]
         np.testing.assert_array_equal(t.valid, s.valid)
-        for name in (
-            "acc_in_sensor_mps2",
-            "gyr_in_sensor_rad_s",
-            "mag_in_sensor_au",
-            "global_from_sensor_quat_wxyz",
-        ):
-            np.testing.assert_array_equal(getattr(t, name), getattr(s, name))
+        _same_signals(t, s)
 
 
 def test_beside_returns_both_and_raises_the_foreground_error_first():
