@@ -25,9 +25,10 @@ from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import SensorRecord
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
-from imupipe.io.xsens_header import ExportHeader
-from imupipe.io.xsens_text import read_file_bytes
+from imupipe.io.xsens_header import ExportHeader, FileBytes
+from imupipe.io.xsens_text import map_or_read_file
 
 __all__ = ["read_table", "validate_layout"]
 
@@ -96,12 +97,12 @@ def validate_layout(layout: TableLayout) -> None:
                 raise InputFormatError(f"{where}.{name}: expected three signs of +1 or -1, got {list(sign)}")
 
 
-def _line_end(raw: bytes, pos: int) -> int:
+def _line_end(raw: FileBytes, pos: int) -> int:
     end = raw.find(b"\n", pos)
     return len(raw) if end < 0 else end
 
 
-def _names_line(p: Path, raw: bytes, layout: TableLayout) -> tuple[int, int, str]:
+def _names_line(p: Path, raw: FileBytes, layout: TableLayout) -> tuple[int, int, str]:
     """(1-based line number of the column names, byte offset after them, the line)."""
     pos, line_no = 0, 0
     for _ in range(layout.skip_rows):
@@ -147,7 +148,7 @@ def _locate_bad_value(
 
 
 def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
-    raw = read_file_bytes(p)
+    raw = map_or_read_file(p)
     if _NON_SPACE.search(raw) is None:
         raise InputFormatError(f"{p}: empty file, expected a table with column names")
     names_line, data_start, line = _names_line(p, raw, layout)
@@ -173,7 +174,10 @@ def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise InputFormatError(f"{p}: no data rows after the column names (line {names_line})")
     fast = read_block_fast(raw, h, decimal=layout.decimal, path=p)
-    if fast is not None and all(fast[c].dtype.kind in "fiu" for c in wanted):
+    kinds = dict(zip(fast.columns, (d.kind for d in fast.dtypes), strict=True)) if fast is not None else {}
+    if fast is not None and all(
+        kinds[c] in "fiu" for c in wanted
+    ):  # the dtypes at once: no Series per column
         values = {c: fast[c].to_numpy(dtype=np.float64) for c in wanted}
         return _Parsed(p, tuple(names), delimiter, values, LineNumbers(raw, h), tuple(warnings))
     data = raw[h.data_start : h.data_end]
@@ -354,21 +358,22 @@ def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = Non
         rate = float(rate_hz) if rate_hz is not None else None
         counters = {f: _integer_counter(f, t.values[clock], t.lines, clock) for f, t in parsed.items()}
         timings = {f: {} for f in parsed}
-    # The file's own warnings (a cut last line) go with its first sensor, once.
-    return [
-        _record(
-            parsed[path],
-            s,
+    # The file's own warnings (a cut last line) go with its first sensor, once. Sensors in threads (numpy releases
+    # the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
+    jobs = [(path, i, s) for path, sensors in by_file.items() for i, s in enumerate(sensors)]
+    return map_ordered(
+        lambda job: _record(
+            parsed[job[0]],
+            job[2],
             layout,
-            counters[path],
+            counters[job[0]],
             rate,
             rate_source,
-            timings[path],
-            parsed[path].warnings if i == 0 else (),
-        )
-        for path, sensors in by_file.items()
-        for i, s in enumerate(sensors)
-    ]
+            timings[job[0]],
+            parsed[job[0]].warnings if job[1] == 0 else (),
+        ),
+        jobs,
+    )
 
 
 def _integer_counter(p: Path, values: np.ndarray, lines: Lines, name: str) -> np.ndarray:

@@ -16,6 +16,7 @@ import gzip
 import os
 import re
 import zlib
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -24,6 +25,7 @@ from imupipe.errors import XsensFormatError
 from imupipe.io.plausible import mask_record
 from imupipe.io.record import SensorRecord
 from imupipe.io.sync import counter_from_column, unwrap_counter
+from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, drop_cut_last_line, read_with_arrow, read_with_pandas
 from imupipe.io.xsens_columns import (
     COLUMN_GROUPS,
@@ -50,6 +52,7 @@ __all__ = [
     "orientation_wxyz",
     "read_columns",
     "read_export",
+    "read_exports",
     "unwrap_counter",
     "write_mt_export",
 ]
@@ -160,6 +163,21 @@ def read_file_bytes(p: Path) -> bytes:
         raise XsensFormatError(f"{p}: not a complete gzip file ({err})") from err
 
 
+def map_or_read_file(p: Path) -> FileBytes:
+    """The file mapped read-only (:func:`~imupipe.io.xsens_header.map_file`: no copy of it in memory) when it is a
+    plain, non-empty file; otherwise its bytes (:func:`read_file_bytes`: decompressed ``.gz``, every error named).
+
+    A mapped 34 MB table is checked in 10 ms where reading it first costs 25 ms; the map goes with the last
+    reference to it. A file truncated while it is mapped and read ends the process with SIGBUS: recordings are
+    finished files.
+    """
+    if not p.name.lower().endswith(".gz"):
+        mapped = map_file(p)
+        if mapped is not None:
+            return mapped
+    return read_file_bytes(p)
+
+
 def read_export(path: str | os.PathLike[str]) -> SensorRecord:
     """Read one MT Manager text export.
 
@@ -195,6 +213,17 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
         raise
     assert record is not None  # bytes are never refused: the pandas path reads them or raises
     return record
+
+
+def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
+    """:func:`read_export` of each file, in the order given, read in threads (:mod:`~imupipe.io.workers`: Arrow's
+    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own. Each
+    file is read alone, so the records are those of one thread.
+
+    Raises:
+        XsensFormatError: As :func:`read_export`, for the first file in ``paths`` that fails.
+    """
+    return map_ordered(read_export, paths)
 
 
 def _read_mapped(p: Path) -> SensorRecord | None:
