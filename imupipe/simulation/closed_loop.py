@@ -52,7 +52,8 @@ class SimulationOptions:
         seed: Seed of the noise generator.
         hold_compensation: ``"sampled"`` only: evaluate the law at the state predicted half a sample ahead
             (the controller's own model, the previous output), so the held output is the law's mean over the
-            sample: the orbit-distance floor of the hold drops from O(1/rate) to O(1/rate^2).
+            sample: the orbit-distance floor of the hold drops from O(1/rate) to O(1/rate^2). The recorded
+            ``tau_s`` and ``x_perp`` are those of the sample's own state, not of the prediction.
         samples_per_period: Output samples per period in ``"continuous"`` mode (the control law is evaluated
             wherever the integrator needs it; ``control_rate_hz`` is then unused).
         distance_points: Orbit samples for the distance of eq. (4.30).
@@ -387,6 +388,13 @@ def simulate_closed_loop(
 
     tau_prev: float | None = None
     force = np.zeros(n)
+    if opts.hold_compensation and opts.mode == "sampled":
+        # the prediction of the first sample needs an output held before it: the law's at the start (zero
+        # torque would predict the body falling under gravity, a state off the orbit by ~dt g / 2)
+        try:
+            force = b @ controller.evaluate(x[:n], x[n:]).u
+        except ImupipeError:
+            pass  # the first sample's own evaluation reports it, with its time and distance
     finite_motion = controller.kind != "periodic"
     for step in range(steps + 1):
         if opts.mode == "continuous":
@@ -410,12 +418,20 @@ def simulate_closed_loop(
         meas = x.copy()
         if opts.noise_q > 0 or opts.noise_qd > 0:
             meas += np.concatenate([rng.normal(0.0, opts.noise_q, n), rng.normal(0.0, opts.noise_qd, n)])
+        now = meas
         if opts.hold_compensation and opts.mode == "sampled":
             nominal = controller.system.model
             qdd = nominal.forward_dynamics(meas[:n], meas[n:], force)
             meas = meas + 0.5 * dt * np.concatenate([meas[n:], qdd])
         try:
             out = controller.evaluate(meas[:n], meas[n:], tau_prev)
+            # the record is of the sample's own state: with the compensation the law saw the state half a
+            # sample ahead, whose x_perp is not the state's (an exact start would read ~0.02, not 0)
+            tau_now, xp_now = (
+                (out.tau_s, out.x_perp)
+                if now is meas
+                else controller.transverse_state(now[:n], now[n:], tau_prev)
+            )
         except ImupipeError as err:
             raise ClosedLoopDiverged(
                 f"closed loop at t = {t_now:.4g} s: {err}",
@@ -428,10 +444,10 @@ def simulate_closed_loop(
         rows_x.append(x)
         rows_t.append(t_now)
         rows_u.append(out.u)
-        rows_tau.append(out.tau_s)
-        rows_xp.append(out.x_perp)
+        rows_tau.append(tau_now)
+        rows_xp.append(xp_now)
         rows_d.append(dist)
-        if finite_motion and out.tau_s >= controller.period_s * (1.0 - _ARRIVAL_RTOL):
+        if finite_motion and tau_now >= controller.period_s * (1.0 - _ARRIVAL_RTOL):
             break  # arrived: past its end a finite motion is not defined (the end is not an equilibrium)
         if step == steps or opts.mode == "continuous":
             continue

@@ -9,7 +9,7 @@ import numpy as np
 
 from imupipe.control.tables import GainTable
 from imupipe.pipeline.control_spec import run_control_spec, synthesise_from_spec
-from imupipe.simulation.closed_loop import SimulationOptions, simulate_closed_loop
+from imupipe.simulation.closed_loop import SimulationOptions, initial_state, simulate_closed_loop
 
 SPEC = Path(__file__).resolve().parents[2] / "configs" / "human4_rest_to_rest.toml"
 
@@ -37,3 +37,28 @@ def test_without_feedback_the_same_start_does_not_converge() -> None:
     free = simulate_closed_loop(open_loop, opts).to_json()
     assert free["transverse_norm_at_arrival"] > 0.5 * free["transverse_norm_initial"]
     assert closed["transverse_norm_at_arrival"] < 0.1 * free["transverse_norm_at_arrival"]
+
+
+def test_hold_compensation_records_the_state_and_lowers_the_hold_floor_from_rest() -> None:
+    """The exact rest start at 1 kHz: with the half-sample prediction the first sample's x_perp is that of the
+    start itself (0), not of the prediction (with zero torque held before the start it would be the body
+    falling under gravity: |x_perp| ~2e-3), and the zero-order hold's floor at the arrival drops (measured
+    2.4e-4 plain, 2.5e-5 compensated)."""
+    controller, _ = synthesise_from_spec(SPEC)
+    n = controller.system.model.n
+    assert controller.system.orbit.thetadot0 == 0.0
+    x0 = initial_state(controller)
+    fall = controller.system.model.forward_dynamics(x0[:n], x0[n:], np.zeros(n))
+    ahead = x0 + 0.5e-3 * np.concatenate([x0[n:], fall])
+    assert np.linalg.norm(controller.transverse_state(ahead[:n], ahead[n:])[1]) > 1e-3
+    plain, compensated = (
+        simulate_closed_loop(
+            controller, SimulationOptions(mode="sampled", periods=1, hold_compensation=flag)
+        ).to_json()
+        for flag in (False, True)
+    )
+    assert compensated["transverse_norm_initial"] < 1e-12
+    assert plain["transverse_norm_initial"] < 1e-12
+    assert compensated["arrived"] and plain["arrived"]
+    assert compensated["transverse_norm_at_arrival"] < 0.2 * plain["transverse_norm_at_arrival"]
+    assert max(compensated["transverse_norm_per_period"]) < 0.2 * max(plain["transverse_norm_per_period"])
