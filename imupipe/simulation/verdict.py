@@ -15,6 +15,14 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
+#: A finite motion that arrives earlier than this fraction of its duration ran ahead of it [-].
+EARLY_FRACTION = 0.2
+
+#: Below this ``|x_perp|`` at the start the sampled loop's zero-order hold alone leaves as much at the arrival
+#: (measured 0.019-0.024 at 1 kHz on the feasible sit-to-stand from its exact start): the verdict then judges
+#: the hold, not the controller [-].
+HOLD_FLOOR = 0.03
+
 
 def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None = None) -> dict[str, Any]:
     """``{"converging": bool | None, "verdict": sentence}`` of a ``simulation.json`` document.
@@ -45,12 +53,7 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
             }
         ok = x1 < x0
         what = "converges" if ok else "does not converge within the motion"
-        tail = (
-            ""
-            if ok
-            else ": the start lies outside the region where the linear design holds (a smaller"
-            " simulation.perturbation_rad, or other control.Q / control.R weights)"
-        )
+        tail = "" if ok else _advice(x0, delay, float(doc.get("period_s", 0.0)))
         return {
             "converging": ok,
             "verdict": f"the finite motion{start} {what}: |x_perp| {x0:.3g} at the start, {x1:.3g} at the"
@@ -67,3 +70,36 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
             f" {d1:.3g} in the last of {len(per_period)}",
         }
     return {"converging": None, "verdict": "one period simulated: no trend to judge"}
+
+
+def _advice(x0: float, delay_s: float, period_s: float) -> str:
+    """The likely cause of a finite motion that does not converge, as the verdict's tail (seed 004 §4.6).
+
+    Args:
+        x0: ``|x_perp|`` at the start [-].
+        delay_s: The arrival's shift [s] (< 0: early).
+        period_s: The motion's duration [s] (0: unknown).
+
+    Returns:
+        ``": ..."``: with a start below :data:`HOLD_FLOOR` the hold of the sampled loop; with an arrival earlier
+        than :data:`EARLY_FRACTION` of the duration the offset's energy, which the controller cannot take out
+        along this motion (stiffer weights trade it for a large transient and torque); otherwise the start
+        outside the region of the linear design.
+    """
+    if x0 < HOLD_FLOOR:
+        return (
+            f": a start this close to the motion (|x_perp| {x0:.3g}) may be within what a sampled loop's"
+            " zero-order hold alone leaves at the arrival (a higher simulation.control_rate_hz, or the"
+            " hold compensation of a control spec, lowers it)"
+        )
+    if period_s > 0 and delay_s < -EARLY_FRACTION * period_s:
+        return (
+            ": the offset runs the body ahead through the motion and the controller has too little authority"
+            " over its timing (the energy coordinate I) to take that out: the start lies outside the region"
+            " where the linear design holds for this motion (a smaller simulation.perturbation_rad; stiffer"
+            " control.Q weights on y trade the early arrival for a large transient and torque)"
+        )
+    return (
+        ": the start lies outside the region where the linear design holds (a smaller"
+        " simulation.perturbation_rad, or other control.Q / control.R weights)"
+    )

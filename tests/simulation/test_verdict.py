@@ -60,3 +60,51 @@ def test_verdicts(doc, converging, words):
     assert words in out["verdict"] and "\n" not in out["verdict"]
     if converging is not None and doc.get("status") != "diverged":
         assert "from 0.02 rad off every joint" in out["verdict"]
+
+
+@pytest.mark.parametrize(
+    ("x0", "x1", "delay_s", "cause"),
+    [
+        (
+            0.127,
+            0.775,
+            -1.85,
+            "too little authority over its timing",
+        ),  # default trial today: 1.85 of 3.13 s early
+        (0.127, 0.775, -0.3, "other control.Q / control.R weights"),  # not early enough to blame the timing
+        (0.143, 0.2, 0.4, "other control.Q / control.R weights"),  # late
+        (0.0, 0.019, 0.0, "zero-order hold"),  # the exact start at 1 kHz: the hold's floor
+        (0.02, 0.023, -0.2, "zero-order hold"),
+    ],
+)
+def test_a_finite_motion_that_does_not_converge_names_the_likely_cause(x0, x1, delay_s, cause):
+    doc = {
+        "status": "completed",
+        "arrived": True,
+        "period_s": 3.13,
+        "transverse_norm_initial": x0,
+        "transverse_norm_at_arrival": x1,
+        "arrival_delay_s": delay_s,
+    }
+    out = closed_loop_verdict(doc, 0.02)
+    assert out["converging"] is False
+    assert cause in out["verdict"] and "\n" not in out["verdict"]
+    others = {
+        "too little authority over its timing",
+        "other control.Q / control.R weights",
+        "zero-order hold",
+    }
+    assert not any(c in out["verdict"] for c in others - {cause})  # one cause, not a list of guesses
+
+
+def test_a_converging_motion_has_no_advice():
+    doc = {
+        "status": "completed",
+        "arrived": True,
+        "period_s": 3.13,
+        "transverse_norm_initial": 0.01,
+        "transverse_norm_at_arrival": 0.005,
+        "arrival_delay_s": -1.0,
+    }
+    out = closed_loop_verdict(doc)
+    assert out["converging"] is True and out["verdict"].endswith("(1 s early)")
