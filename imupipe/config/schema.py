@@ -344,7 +344,8 @@ class ControlConfig(_Section):
 class SimulationConfig(_Section):
     """Closed-loop nonlinear simulation from a perturbed initial state (``imupipe.simulation``).
 
-    ``periods``, ``control_rate_hz`` and ``seed`` default to :class:`imupipe.simulation.SimulationOptions`'s,
+    ``periods``, ``control_rate_hz``, ``seed`` and ``hold_compensation`` default to
+    :class:`imupipe.simulation.SimulationOptions`'s,
     ``mass_mismatch`` to :func:`imupipe.simulation.simulate_perturbed`'s; ``mode`` differs on purpose (the
     library's default is ``continuous``, the law itself; a run simulates an exoskeleton's sampled loop) and
     ``perturbation_rad`` has its one default here (the library requires it).
@@ -386,6 +387,14 @@ class SimulationConfig(_Section):
         ge=0,
         description="[-] Seed of the random perturbation and sensor noise (0 is a seed like any other).",
         examples=[0],
+    )
+    hold_compensation: bool = Field(
+        default=_SIM.hold_compensation,
+        description="[-] mode = 'sampled' only: evaluate the law at the state predicted half a sample ahead, so"
+        " the held output is the law's mean over the sample; false: a plain zero-order hold, which alone leaves"
+        " |x_perp| ~0.02 at the arrival of the feasible sit-to-stand from its exact start at 1 kHz (1e-4 with"
+        " the compensation).",
+        examples=[True],
     )
 
 

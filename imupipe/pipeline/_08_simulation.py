@@ -37,6 +37,7 @@ def run(inputs: SimulationInputs, cfg: Config, out_dir: Path) -> StageResult:
         seed=s.seed,
         control_rate_hz=s.control_rate_hz,
         mode=s.mode,
+        hold_compensation=s.hold_compensation,
         body_mass_kg=None if cfg.model.urdf else cfg.model.human.mass_kg,
         allow_divergence=True,
     )

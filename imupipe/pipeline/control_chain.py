@@ -236,12 +236,14 @@ def simulate(
     mode: str = "sampled",
     body_mass_kg: float | None = None,
     allow_divergence: bool = False,
+    hold_compensation: bool = False,
 ) -> tuple[Any, dict[str, Any]]:
     """Closed loop of the full nonlinear model from the orbit's start offset by ``perturbation_rad`` on every
     joint, the plant's masses scaled by ``1 + mass_mismatch``; returns the result and ``simulation.json``.
     Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only).
     ``allow_divergence``: a closed loop that leaves the orbit is recorded (``"status": "diverged"``, the reason,
-    the time, the distance; the result is the samples up to then, or None) instead of raised."""
+    the time, the distance; the result is the samples up to then, or None) instead of raised.
+    ``hold_compensation``: the sampled loop's half-sample prediction (:class:`~imupipe.simulation.SimulationOptions`)."""
     from imupipe.simulation import ClosedLoopDiverged
     from imupipe.simulation.verdict import closed_loop_verdict
 
@@ -256,6 +258,7 @@ def simulate(
             control_rate_hz=control_rate_hz,
             mode=mode,
             body_mass_kg=body_mass_kg,
+            hold_compensation=hold_compensation,
         )
     except ClosedLoopDiverged as err:
         if not allow_divergence:

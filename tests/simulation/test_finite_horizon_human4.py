@@ -6,8 +6,11 @@ import dataclasses
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from imupipe.config.schema import SimulationConfig
 from imupipe.control.tables import GainTable
+from imupipe.pipeline.control_chain import ControlArtifact, simulate
 from imupipe.pipeline.control_spec import run_control_spec, synthesise_from_spec
 from imupipe.simulation.closed_loop import SimulationOptions, initial_state, simulate_closed_loop
 
@@ -62,3 +65,12 @@ def test_hold_compensation_records_the_state_and_lowers_the_hold_floor_from_rest
     assert compensated["arrived"] and plain["arrived"]
     assert compensated["transverse_norm_at_arrival"] < 0.2 * plain["transverse_norm_at_arrival"]
     assert max(compensated["transverse_norm_per_period"]) < 0.2 * max(plain["transverse_norm_per_period"])
+    # the run's simulation.hold_compensation reaches the loop: the stage's document is the library's
+    art = ControlArtifact(controller=controller, doc={}, solve_time_s=0.0)
+    common = dict(periods=1, perturbation_rad=0.0, mass_mismatch=0.0, seed=0, control_rate_hz=1000.0)
+    for flag, want in ((False, plain), (True, compensated)):
+        _, doc = simulate(art, **common, hold_compensation=flag)
+        assert doc["transverse_norm_at_arrival"] == pytest.approx(
+            want["transverse_norm_at_arrival"], rel=1e-9
+        )
+    assert SimulationConfig().hold_compensation is SimulationOptions().hold_compensation is False
