@@ -19,16 +19,26 @@ the arrival, its largest value, the arrival's shift [s] and the peak torque [N m
 * stiffer ``y`` weights (``Q_y`` 1e3 and 1e4, ``Q_yd`` 30 and 100);
 * the sampled hold's floor: the exact start at 1 and 4 kHz;
 * remedy (2)'s premise: a time-indexed LQR on the full linearisation ``(q - q*(t), qd - qd*(t))`` (no coordinate
-  singular at rest: it sees the effect of ``y`` on ``thetadd`` from the first instant), from 0.002 and 0.02.
+  singular at rest: it sees the effect of ``y`` on ``thetadd`` from the first instant), from 0.002 and 0.02;
+* ``--design``: the feasible motion's design re-solved from the run's own problem (``control.json``
+  ``feasible_constraint``, the model of ``.cache/model.pkl``) with one option changed - a higher rate floor
+  (``feasible_min_rate_fraction``), a larger start acceleration (``min_rest_accel_rad_s2``), a larger
+  ``alpha_margin``, the other sign of alpha - its controller synthesised as the run's (same Q, R, grid) and
+  its closed loop from +0.02: besides the loop's figures, the motion's duration, the largest joint RMS
+  deviation from the fitted path, ``|alpha|`` at its smallest (relative to its scale) and the posture's
+  extremes (largest hip flexion, largest knee angle: > 0 is hyperextension) [deg].
 
-Run: ``python benchmarks/bench_closed_loop_start.py RUN_DIR [RUN_DIR ...]`` (a few seconds per row); the results
+Run: ``python benchmarks/bench_closed_loop_start.py [--design] RUN_DIR [RUN_DIR ...]`` (a few seconds per row,
+10-60 s per design row); the results
 of the three issue-12 trials are in ``benchmarks/CLOSED_LOOP_START.md``.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import pickle
+import tomllib
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -38,11 +48,14 @@ from scipy.integrate import solve_ivp
 from scipy.interpolate import interp1d
 
 from imupipe.balance.seat import joint_height_m
+from imupipe.constants import DEG_PER_RAD
+from imupipe.control.feasible import FeasibleVhcProblem
 from imupipe.control.law import TransverseController
 from imupipe.control.synthesis import build_controller_problem, synthesise_controller
 from imupipe.dynamics.orbit import Orbit, integrate_orbit
 from imupipe.dynamics.transverse import transverse_linearisation
 from imupipe.errors import ImupipeError
+from imupipe.pipeline.control_chain import synthesise
 from imupipe.simulation.closed_loop import SimulationOptions, simulate_closed_loop
 
 SEAT_CLEARANCE_M = 0.02  # motion.seat_clearance_m's default
@@ -206,11 +219,108 @@ def report(run_dir: Path) -> None:
         )
 
 
+#: The design variants of ``--design``: a label and the :class:`FeasibleVhcProblem` options changed
+#: (``min_rate_fraction``: the rate floor as a fraction of the recorded mean rate, as the config key).
+DESIGNS: tuple[tuple[str, dict[str, Any]], ...] = (
+    ("as the run (the floor 0.25 x the recorded mean rate)", {}),
+    ("rate floor 0.4 x the recorded mean", {"min_rate_fraction": 0.4}),
+    ("rate floor 0.5 x the recorded mean", {"min_rate_fraction": 0.5}),
+    ("rate floor 0.75 x the recorded mean", {"min_rate_fraction": 0.75}),
+    ("start acceleration >= 2 rad/s^2, 120 intervals", {"min_rest_accel_rad_s2": 2.0, "n_intervals": 120}),
+    ("start acceleration >= 3 rad/s^2, 120 intervals", {"min_rest_accel_rad_s2": 3.0, "n_intervals": 120}),
+    ("alpha margin 0.1", {"alpha_margin": 0.1}),
+    ("alpha < 0 (the other sign)", {"alpha_sign": -1}),
+)
+
+
+def feasible_problem(run_dir: Path, changes: dict[str, Any]) -> FeasibleVhcProblem:
+    """The run's feasible problem (from ``control.json`` and the cached model) with ``changes`` applied."""
+    block = json.loads((run_dir / "control.json").read_text())["feasible_constraint"]
+    with open(run_dir / ".cache" / "model.pkl", "rb") as stream:
+        model = pickle.load(stream)
+    changes = dict(changes)
+    options: dict[str, Any] = {
+        k: block[k]
+        for k in (
+            "degree",
+            "start_rate_rad_s",
+            "end_at_rest",
+            "alpha_margin",
+            "min_rate_rad_s",
+            "max_rate_rad_s",
+        )
+    }
+    if "min_rate_fraction" in changes:
+        options["min_rate_rad_s"] = changes.pop("min_rate_fraction") * block["recorded"]["mean_rate_rad_s"]
+    options.update(changes)
+    weights = block["generator_weights"]
+    return FeasibleVhcProblem(
+        model,
+        block["generator"],
+        block["fitted_vhc_polynomials"],
+        block["theta_start"],
+        block["theta_end"],
+        generator_weights=None if list(weights) == [block["generator"]] else weights,
+        **options,
+    )
+
+
+def design_row(run_dir: Path, label: str, changes: dict[str, Any], offset_rad: float = 0.02) -> None:
+    """One ``--design`` row: the re-solved motion, its controller as the run's, its loop from ``offset_rad``."""
+    doc = json.loads((run_dir / "control.json").read_text())
+    n_grid = tomllib.loads((run_dir / "config.resolved.toml").read_text())["control"]["n_grid"]
+    try:
+        problem = feasible_problem(run_dir, changes)
+        r = problem.solve()
+        art = synthesise(
+            problem.model,
+            problem.generator,
+            r.polynomials,
+            theta0=problem.theta_start,
+            thetadot0=float(r.thetadot[0]),
+            theta_end=problem.theta_end,
+            stop_at_rest=problem.end_at_rest,
+            q_weights=doc["Q_diag"],
+            r_weights=doc["R_diag"],
+            torque_limit_nm=None
+            if all(v is None for v in doc["torque_limit_nm"])
+            else doc["torque_limit_nm"],
+            table_points=n_grid,
+            riccati_tol=doc["riccati_tol"],
+            generator_weights=problem.generator_weights,
+        )
+    except ImupipeError as err:
+        print(f"  design {label}: refused: {str(err)[-150:]}", flush=True)
+        return
+    names = problem.model.joint_names
+    q = np.array([r.vhc.phi(float(t)) for t in np.linspace(*problem.bounds, 201)])
+    hip = float(DEG_PER_RAD * q[:, names.index("hip")].max()) if "hip" in names else float("nan")
+    knee = float(DEG_PER_RAD * q[:, names.index("knee")].max()) if "knee" in names else float("nan")
+    print(
+        f"  design {label}: T {r.duration_s:.2f} s, alpha {'>' if r.alpha_sign > 0 else '<'} 0 (|alpha| >="
+        f" {r.alpha_min_rel:.3f} x scale), worst joint RMS {max(r.rms_deviation_deg.values()):.1f} deg, hip"
+        f" up to {hip:.0f} deg, knee up to {knee:+.0f} deg",
+        flush=True,
+    )
+    n = problem.model.n
+    opts = SimulationOptions(mode="sampled", periods=1, initial_offset=(offset_rad,) * n + (0.0,) * n)
+    _row(f"    every joint +{offset_rad}", lambda: simulate_closed_loop(art.controller, opts))
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dirs", nargs="+", type=Path, help="finished `imupipe run` output directories")
-    for run_dir in parser.parse_args().run_dirs:
-        report(run_dir)
+    parser.add_argument(
+        "--design", action="store_true", help="only the feasible-design rows (DESIGNS), on runs with it"
+    )
+    args = parser.parse_args()
+    for run_dir in args.run_dirs:
+        if not args.design:
+            report(run_dir)
+            continue
+        print(f"[design of {run_dir}]", flush=True)
+        for label, changes in DESIGNS:
+            design_row(run_dir, label, changes)
 
 
 if __name__ == "__main__":
