@@ -239,17 +239,11 @@ def feasible_problem(run_dir: Path, changes: dict[str, Any]) -> FeasibleVhcProbl
     with open(run_dir / ".cache" / "model.pkl", "rb") as stream:
         model = pickle.load(stream)
     changes = dict(changes)
-    options: dict[str, Any] = {
-        k: block[k]
-        for k in (
-            "degree",
-            "start_rate_rad_s",
-            "end_at_rest",
-            "alpha_margin",
-            "min_rate_rad_s",
-            "max_rate_rad_s",
-        )
-    }
+    keys = ("degree", "start_rate_rad_s", "end_at_rest", "alpha_margin", "min_rate_rad_s", "max_rate_rad_s")
+    options: dict[str, Any] = {k: block[k] for k in (*keys, "min_rest_accel_rad_s2")}
+    options["n_intervals"] = int(
+        block["collocation"].split(", ")[1].split()[0]
+    )  # "Hermite-Simpson, 60 intervals"
     if "min_rate_fraction" in changes:
         options["min_rate_rad_s"] = changes.pop("min_rate_fraction") * block["recorded"]["mean_rate_rad_s"]
     options.update(changes)

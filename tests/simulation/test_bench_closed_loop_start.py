@@ -58,3 +58,38 @@ def test_off_the_path_the_seat_acts_on_the_passive_joint_only(controller: Transv
     assert abs(seat[model.passive_index]) > 1.0  # off the path the seat does bear a torque
     away = bench.SeatHeldPlant(controller, float(w @ q) + 0.2, 0.1)
     np.testing.assert_array_equal(away.forward_dynamics(q, qd, tau), model.forward_dynamics(q, qd, tau))
+
+
+def test_the_design_rows_rebuild_the_runs_feasible_problem(tmp_path: Path) -> None:
+    """--design rebuilds the run's feasible problem from control.json and the cached model: the same options
+    (so the same solution), and one changed as asked (the rate floor as a fraction of the recorded mean)."""
+    import json
+    import pickle
+
+    from dynamics_cases import CART_PHI
+
+    from imupipe.control.feasible import FeasibleVhcProblem
+    from imupipe.dynamics.chain import cart_pendulum_chain
+    from imupipe.dynamics.urdf import model_from_chain
+
+    bench = load_benchmark("bench_closed_loop_start")
+    model = model_from_chain(cart_pendulum_chain(), passive_joint="pendulum")
+    polys = {"cart": list(CART_PHI)}
+    problem = FeasibleVhcProblem(
+        model, "pendulum", polys, -0.08, 0.08, start_rate_rad_s=0.5, min_rate_rad_s=0.07, n_intervals=40
+    )
+    block = problem.solve().to_json()
+    block["fitted_vhc_polynomials"] = polys
+    block["recorded"] = {"mean_rate_rad_s": 0.4}
+    (tmp_path / ".cache").mkdir()
+    (tmp_path / "control.json").write_text(json.dumps({"feasible_constraint": block}))
+    with open(tmp_path / ".cache" / "model.pkl", "wb") as stream:
+        pickle.dump(model, stream)
+    same = bench.feasible_problem(tmp_path, {})
+    keys = ("theta_start", "theta_end", "start_rate_rad_s", "min_rate_rad_s", "alpha_margin", "result_degree")
+    for key in (*keys, "min_rest_accel_rad_s2", "n_intervals", "max_rate_rad_s", "end_at_rest"):
+        assert getattr(same, key) == getattr(problem, key), key
+    assert same.generator_weights is None and same.fitted.is_joint_generator
+    np.testing.assert_allclose(same.solve().thetadot_sq, problem.solve().thetadot_sq, rtol=1e-9, atol=1e-12)
+    faster = bench.feasible_problem(tmp_path, {"min_rate_fraction": 0.5, "alpha_sign": 1})
+    assert faster.min_rate_rad_s == pytest.approx(0.2) and faster.alpha_sign == 1
