@@ -73,9 +73,14 @@ def _row(tag: str, run: Callable[[], Any]) -> None:
     except (ImupipeError, ValueError) as err:
         print(f"  {tag}: fails: {str(err)[:140]}")
         return
+    arrival = (
+        f"arrival {d.get('arrival_delay_s', 0.0):+.2f} s"
+        if d.get("arrived", True)
+        else "not arrived within the simulated time"
+    )
     print(
         f"  {tag}: |x_perp| {d['transverse_norm_initial']:.3f} -> {d['transverse_norm_final']:.3f}"
-        f" (max {max(d['transverse_norm_per_period']):.3f}), arrival {d.get('arrival_delay_s', 0.0):+.2f} s,"
+        f" (max {max(d['transverse_norm_per_period']):.3f}), {arrival},"
         f" peak {d['max_abs_torque_nm']:.0f} N m",
         flush=True,
     )
@@ -297,7 +302,8 @@ def design_row(run_dir: Path, label: str, changes: dict[str, Any], offset_rad: f
         flush=True,
     )
     n = problem.model.n
-    opts = SimulationOptions(mode="sampled", periods=1, initial_offset=(offset_rad,) * n + (0.0,) * n)
+    # ten durations, as the simulation stage: a late motion arrives after one
+    opts = SimulationOptions(mode="sampled", periods=10, initial_offset=(offset_rad,) * n + (0.0,) * n)
     _row(f"    every joint +{offset_rad}", lambda: simulate_closed_loop(art.controller, opts))
 
 
