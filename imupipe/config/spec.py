@@ -144,8 +144,10 @@ class SpecSimulationConfig(SimulationConfig):
     )
     hold_compensation: bool = Field(
         default=_OPTIONS.hold_compensation,
-        description="[-] mode = 'sampled' only: evaluate the law half a sample ahead (the controller's own "
-        "prediction), so the held output is the law's mean over the sample.",
+        description="[-] mode = 'sampled' only: evaluate the law at the state predicted half a sample ahead, so"
+        " the held output is the law's mean over the sample; false: a plain zero-order hold, which alone leaves"
+        " |x_perp| ~0.02 at the arrival of the feasible sit-to-stand from its exact start at 1 kHz (1e-4 with"
+        " the compensation).",
         examples=[False],
     )
 
