@@ -95,6 +95,33 @@ def own_instants(
     return tuple(out)
 
 
+def _instants_vertex_mean(samples: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """Mean over the instants of the vertical at each instant's centre, from a quadratic fit in time per run.
+
+    At a turn-round the segment's angle has its extremum at the instant and bends sharply (a 5xSTS thigh turns by
+    ~3 deg within 0.1 s of it): a plain mean over +-h samples of a parabola ``q0 - c t^2 / 2`` falls short of the
+    extremum ``q0`` by ``c h^2 / 6``, 0.1 deg at the thigh in a 5xSTS test, the same sign at every instant. The
+    fitted parabola's value at the centre of a symmetric run is ``q0`` without that bias (and the same mean for a
+    still run). Runs of fewer than 5 samples are averaged.
+
+    Args:
+        samples: (M,) sample indices of the valid reference samples, ascending (runs of consecutive indices).
+        up: (M, 3) the world vertical in the sensor frame at those samples.
+    """
+    runs = np.split(np.arange(samples.size), np.flatnonzero(np.diff(samples) > 1) + 1)
+    centres = []
+    for run in runs:
+        if run.size < 5:
+            centres.append(up[run].mean(axis=0))
+            continue
+        k = samples[run].astype(float)
+        x = k - 0.5 * (k[0] + k[-1])
+        design = np.stack([np.ones_like(x), x, x * x], axis=1)
+        coef = np.linalg.lstsq(design, up[run], rcond=None)[0]
+        centres.append(coef[0])
+    return np.mean(centres, axis=0)
+
+
 def vertical_in_sensor(
     world_from_sensor: Rotation, window: StaticWindow, valid: np.ndarray | None = None
 ) -> tuple[np.ndarray, float]:
@@ -112,7 +139,7 @@ def vertical_in_sensor(
     if not ok.any():
         raise CalibrationError(f"static pose: no valid orientation in the static window {window.describe()}")
     up = Rotation.from_quat(part[ok]).inv().apply(np.array([0.0, 0.0, 1.0]))
-    mean = up.mean(axis=0)
+    mean = _instants_vertex_mean(np.asarray(window.samples)[ok], up) if window.samples else up.mean(axis=0)
     mean /= np.linalg.norm(mean)
     spread = float(np.sqrt(np.mean(np.arccos(np.clip(up @ mean, -1.0, 1.0)) ** 2)))
     return mean, spread
