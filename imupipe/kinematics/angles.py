@@ -7,7 +7,8 @@ Pipeline per segment with a sensor (:func:`compute_angles_from_orientations`):
    full extension of a trial that never stands still; or the calibration of the session's calibration
    recording (``session``, :mod:`.session`), by device ID;
 2. ``sensor_from_segment`` from the static vertical and the functional mediolateral axis (:mod:`.calibration`,
-   seed 004 eq. 6.1 made automatic), its sign from physics (:mod:`.signs`, :mod:`.body_calibration`);
+   seed 004 eq. 6.1 made automatic), its sign from physics (:mod:`.signs`, :mod:`.body_calibration`); an arm
+   held on the trunk throughout (arms folded: its hanging pose never seen) is refused (:mod:`.arm_pose`);
 3. ``world_from_segment = world_from_sensor * sensor_from_segment`` and the sagittal angle
    ``theta = atan2(-up_x, up_z)`` of the world vertical seen in the segment frame: it depends on the fused tilt
    only, never on the (magnetic) heading;
@@ -33,6 +34,7 @@ from scipy.spatial.transform import Rotation
 from ..conventions import JOINT_OF_SEGMENT, PARENT_SEGMENT, SEGMENTS
 from ..errors import CalibrationError
 from ..rotations import compose, rotation_from_wxyz, wxyz_from_rotation
+from .arm_pose import held_arm_reason
 from .body_calibration import BodyInputs, calibrate_body
 from .calibration import SensorCalibration, sagittal_angle
 from .heights import acceleration_in_world
@@ -115,6 +117,12 @@ def _calibrate_on_trial(
         posture=posture,
     )
     cal, reasons, notes = calibrate_body(body, window, params, upright)
+    held = held_arm_reason(rot, ok, cal, params)
+    if held is not None:
+        if params.strict:
+            raise CalibrationError(held)
+        cal = {s: c for s, c in cal.items() if s != "arm"}
+        reasons = {**reasons, "arm": held}
     return cal, reasons, window, evidence, notes
 
 

@@ -68,7 +68,9 @@ def test_arms_crossed_are_calibrated_on_the_recordings_hanging_arms(fused):
     cfg = preset("arms_crossed", seed=73)
     test, _recording, session = _session(fused, "cal_crossed", cfg, 74)
     alone = compute_angles(test.trial, test.fusion)
-    assert rms_deg(alone.q["arm"], test.truth("arm")) > 15.0  # the trap
+    # the trap (20 deg off, silently, before 0.4.1) is refused: the arm never leaves the trunk
+    assert "arm" not in alone.available and "held on the trunk" in alone.unavailable["arm"]
+    assert "shoulder" not in alone.available and "calibration.trial" in alone.unavailable["shoulder"]
     res = compute_angles(test.trial, test.fusion, session=session)
     assert rms_deg(res.q["arm"], test.truth("arm")) <= SEGMENT_TOL_DEG
     assert rms_deg(res.q["shoulder"], test.truth("shoulder")) <= 1.5

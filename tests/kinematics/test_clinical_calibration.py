@@ -21,6 +21,7 @@ from clinical_cases import (
     true_orientation_angles,
 )
 
+from imupipe.errors import CalibrationError
 from imupipe.kinematics import AnglesParams, compute_angles
 from imupipe.kinematics.reference import UPRIGHT_INSTANTS
 from imupipe.rotations import rotation_from_wxyz
@@ -129,14 +130,19 @@ def test_no_sign_is_flipped_through_the_fusion(fused, key):
 
 
 def test_arms_crossed_with_an_arm_sensor_needs_its_standing_pose():
-    """Arms folded on the chest never leave the trunk: the shoulder is constant and no motion shows its value,
-    so the calibration takes the static pose's (hanging, 0) and the arm is off by the fold (20 deg); declaring it
-    in static_pose_rad (arm = trunk + shoulder, standing trunk 0) gives the targets. The calibration recording
-    (calibration.trial, arms hanging) is the other way: tests/kinematics/test_calibration_trial.py."""
+    """Arms folded on the chest never leave the trunk: the shoulder is constant and no motion shows its value;
+    taken as hanging (the static pose's 0) the arm would be off by the fold (20 deg), so it is refused with the
+    reason (:mod:`imupipe.kinematics.arm_pose`), the legs and trunk kept; declaring it in static_pose_rad
+    (arm = trunk + shoulder, standing trunk 0) gives the targets. The calibration recording (calibration.trial,
+    arms hanging) is the other way: tests/kinematics/test_calibration_trial.py."""
     cfg = preset("arms_crossed", seed=61)
     synth, plain = true_orientation_angles(cfg)
+    assert "arm" not in plain.available and "shoulder" not in plain.available
     fold = np.degrees(-ARMS_CROSSED_SHOULDER_RAD)
-    assert abs(rms_deg(plain.q["shoulder"], synth.q[synth.common, 3]) - fold) < 1.0
+    assert "held on the trunk" in plain.unavailable["arm"] and fold > 15.0
+    assert {"shank", "thigh", "trunk", "ankle", "knee", "hip"} <= set(plain.available)
+    with pytest.raises(CalibrationError, match="held on the trunk"):
+        true_orientation_angles(cfg, AnglesParams(strict=True))
     pose = (0.0, 0.0, 0.0, ARMS_CROSSED_SHOULDER_RAD)
     synth, declared = true_orientation_angles(cfg, AnglesParams(static_pose_rad=pose))
     errors = _score(synth, declared)

@@ -35,7 +35,9 @@ def _pitch_of_vertical(up_in_sensor: np.ndarray) -> float:
     curvature=st.floats(0.0, 40.0),
     half=st.integers(2, 6),
 )
-def test_instants_vertical_is_the_extremum_of_a_parabolic_turn(peak: float, curvature: float, half: int) -> None:
+def test_instants_vertical_is_the_extremum_of_a_parabolic_turn(
+    peak: float, curvature: float, half: int
+) -> None:
     t, rot = _turn_round(peak, curvature)
     window = instants_window(t, (100, 200, 300), half, UPRIGHT_INSTANTS)
     up, _ = vertical_in_sensor(rot, window)
@@ -43,8 +45,12 @@ def test_instants_vertical_is_the_extremum_of_a_parabolic_turn(peak: float, curv
     # the fourth-order term, c^2 h^4 dt^4, far below the plain mean's bias c h^2 dt^2 / 6
     h_s = half / RATE_HZ
     assert abs(_pitch_of_vertical(up) - peak) <= 0.1 * curvature**2 * h_s**4 + 1e-9
-    plain = Rotation.from_rotvec(rot.as_rotvec()[window.selection()]).inv().apply([0.0, 0.0, 1.0]).mean(axis=0)
-    bias = curvature * h_s**2 * (half + 1) / (6.0 * half)  # mean of k^2 over -h..h = h (h + 1) / 3, times c dt^2 / 2
+    plain = (
+        Rotation.from_rotvec(rot.as_rotvec()[window.selection()]).inv().apply([0.0, 0.0, 1.0]).mean(axis=0)
+    )
+    bias = (
+        curvature * h_s**2 * (half + 1) / (6.0 * half)
+    )  # mean of k^2 over -h..h = h (h + 1) / 3, times c dt^2 / 2
     assert abs((peak - _pitch_of_vertical(plain)) - bias) <= 0.05 * bias + 1e-6
 
 
