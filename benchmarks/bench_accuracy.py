@@ -526,6 +526,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
               "- The VHC miss is the in-plane (mediolateral-axis) skin artefact (budget below). Whether the "
               "accelerometers could see it: `benchmarks/ARTEFACT.md` (an oracle that knows everything but the "
               "artefact still cannot estimate it below its own size with a generic time course).",
+              "- Issue 12 trials without a standing rest (5xSTS, 30-s chair stand, continuous): most of the joint "
+              "error left is a constant offset of the reference, not the fusion: such a trial never stands still, "
+              "so each segment's extremum at the standing turn-rounds is taken as upright, and a turn-round that "
+              "reverses before full extension (the synthetic one does) sets the zero off by its shortfall; a "
+              "calibration recording (`calibration.trial`) removes it. Arms folded on the chest (`arms_crossed`): "
+              "the arm is refused (held on the trunk, its hanging pose never seen), not counted 20 deg off. "
+              "Budget: `benchmarks/ANGLE_BUDGET.md` (`bench_angle_budget.py`).",
               *(f"- `{k}`: {n} of {len(rows[k])} seeds with a gross (> 5 deg) segment error." for k, n in gross.items()
                 if n)]  # fmt: skip
     if args.budget:
