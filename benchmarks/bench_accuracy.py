@@ -56,6 +56,7 @@ from imupipe.motion.phases import detect_phases
 from imupipe.synth import CLEAN, SynthConfig, default_sensors, generate_trial, preset, write_trial
 from imupipe.synth.events import RISE_END_TOL_S, RISE_LEAD_MAX_S, score_phases
 from imupipe.vhc.fit import fit_vhc
+from imupipe.vhc.relation import relation_miss_rms, true_relation
 
 ROOT = Path(__file__).resolve().parents[1]
 FIXTURES = ROOT / "tests" / "fixtures" / "xsens" / "opensim_fixtures"
@@ -259,13 +260,14 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
                    vhc_worst_deg=math.nan,
                    vhc_worst_coordinate="", chain_s=time.perf_counter() - t0)  # fmt: skip
         return out
-    vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice)
+    vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice, q_std={k: angles.q_std[k] for k in avail})
     out["generator"] = choice.name
     per_phase: list[dict[str, float]] = []
     pooled_err: list[dict[str, float]] = []
     angle_err: list[dict[str, float]] = []
+    coord_err: list[dict[str, dict[str, float]]] = []
     pooled = {f.kind: f for f in vhc.pooled}
-    for fit, ph in zip(vhc.phases, phases.transitions, strict=True):
+    for fit, ph, gen in zip(vhc.phases, phases.transitions, choice.phases, strict=True):
         tr = next((tr for p, tr in zip(matched, true_tr, strict=True) if p is ph), None)
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
@@ -278,7 +280,14 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()
                            if k != choice.name})  # fmt: skip
         angle_err.append({k: _rms_deg(q[k][sel], truth_q[k][sel]) for k in per_phase[-1]})
+        coord_err.append(_vhc_decomposition(t, sel, theta_true, truth_q, q, gen, per_phase[-1], angle_err[-1]))
     worst = [max(d.values()) for d in per_phase if d]
+    # Per phase and coordinate: the fit's error, its input's (the measured relation's miss, same footing) and
+    # the parts of the old excess (module doc of imupipe.vhc.relation; vhc_excess_decomposition.py prints them).
+    out["vhc_coordinates_deg_per_phase"] = [d for d in coord_err if d]
+    out["vhc_excess_relation_deg_per_phase"] = [
+        max(c["vhc"] - c["relation_input"] for c in d.values()) for d in coord_err if d
+    ]
     # The one constraint per kind that a controller uses, evaluated along each repetition's own true motion.
     out["pooled_vhc_rms_deg_per_phase"] = [max(d.values()) for d in pooled_err if d]
     # Per phase, the worst measured-angle error over the same coordinates and interval: the VHC's input error.
@@ -289,6 +298,51 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         max(((k, v) for d in per_phase for k, v in d.items()), key=lambda kv: kv[1])[0] if worst else ""
     )
     out["chain_s"] = time.perf_counter() - t0
+    return out
+
+
+def _vhc_decomposition(
+    t: np.ndarray,
+    sel: np.ndarray,
+    theta_true: np.ndarray,
+    truth_q: dict[str, np.ndarray],
+    q: dict[str, np.ndarray],
+    gen: Any,
+    vhc_deg: dict[str, float],
+    input_deg: dict[str, float],
+) -> dict[str, dict[str, float]]:
+    """Per coordinate of one matched phase [deg]: ``vhc`` (the fit along the true motion against the truth),
+    ``input`` (RMS of q_meas - q_true over the true phase, the old input figure), ``relation_input`` (RMS of
+    q_meas - R(theta_meas) over the fit's own samples inside the true phase: the measured relation's miss),
+    ``propagated`` (RMS of R(theta_meas) - R(theta_true): the generator's error carried by the slope), and
+    ``approx_d3`` / ``approx_d5`` (RMS residual of the best degree-3 / 5 polynomial through the TRUE pairs: the
+    basis's own floor)."""
+    idx = np.arange(gen.start_index, gen.end_index + 1)
+    inside = sel[idx]
+    theta_fit = gen.theta.theta_rad[inside]  # the fit's own (monotone) theta on its samples in the true phase
+    t_sel = np.flatnonzero(sel)
+    out: dict[str, dict[str, float]] = {}
+    for k in vhc_deg:
+        try:
+            rel = true_relation(theta_true, truth_q[k][sel])
+        except ValueError:
+            continue
+        miss, n = relation_miss_rms(rel, theta_fit, q[k][idx][inside])
+        # the true relation at the measured theta vs at the true theta, on the same samples
+        on_fit = np.isin(t_sel, idx[inside])
+        prop = rel(theta_fit) - truth_q[k][idx][inside]
+        prop = prop[np.isfinite(prop)]
+        ok = np.isfinite(theta_true) & np.isfinite(truth_q[k][sel])
+        approx = {}
+        for d in (3, 5):
+            series = np.polynomial.Legendre.fit(theta_true[ok], truth_q[k][sel][ok], d)
+            approx[d] = math.degrees(float(np.sqrt(np.mean((series(theta_true[ok]) - truth_q[k][sel][ok]) ** 2))))
+        out[k] = {
+            "vhc": vhc_deg[k], "input": input_deg[k], "relation_input": math.degrees(miss),
+            "propagated": math.degrees(float(np.sqrt(np.mean(prop**2)))) if prop.size else math.nan,
+            "approx_d3": approx[3], "approx_d5": approx[5], "n_relation": float(n),
+            "fit_share": float(on_fit.mean()),
+        }  # fmt: skip
     return out
 
 
@@ -391,13 +445,17 @@ def issue12_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "seat_off_inside": sum(e["seat_off_inside"] for e in ev), "lead_ok": sum(e["lead_ok"] for e in ev),
         "end_ok": sum(e["end_ok"] for e in ev),
         "vhc_excess_max_deg": max(excess, default=math.nan),
+        # the same figure on the fit's footing, per coordinate (run_chain): the target's measure
+        "vhc_excess_relation_max_deg": max(
+            (v for r in rows for v in r.get("vhc_excess_relation_deg_per_phase", [])), default=math.nan
+        ),
         "generators": sorted({r["generator"] for r in rows}),
     }  # fmt: skip
     s["pass"] = bool(
         not refused and len(seg) and s["segment_max_deg"] <= TARGETS["segment_deg"]
         and s["joint_max_deg"] <= TARGETS["joint_deg"]
         and s["rises_found"] == s["sits_found"] == s["seat_off_inside"] == s["lead_ok"] == s["end_ok"] == n_reps
-        and s["vhc_excess_max_deg"] <= ISSUE12_TARGETS["vhc_excess_deg"]
+        and s["vhc_excess_relation_max_deg"] <= ISSUE12_TARGETS["vhc_excess_deg"]
     )  # fmt: skip
     return s
 
@@ -407,8 +465,9 @@ def issue12_table(summaries: dict[str, dict[str, Any]]) -> list[str]:
     lines = [
         "| scenario | seeds | refused (stage: runs) | segment / joint RMS max deg | rises / sits found | seat-off in "
         "rise | rise start <= 0.5 s before seat-off | rise end within 0.15 s of full extension | VHC minus its "
-        "input, worst deg | generator | all targets |",
-        "|---|---|---|---|---|---|---|---|---|---|---|",
+        "input, worst deg (old: max over coordinates apart) | VHC minus its input relation, worst deg "
+        "(per coordinate) | generator | all targets |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
     for name, s in summaries.items():
         seeds = s["seeds"]
@@ -418,7 +477,8 @@ def issue12_table(summaries: dict[str, dict[str, Any]]) -> list[str]:
         lines.append(
             f"| {name} | {span} | {refused} | {_fmt(s['segment_max_deg'])} / {_fmt(s['joint_max_deg'])} "
             f"| {s['rises_found']}/{n} / {s['sits_found']}/{n} | {s['seat_off_inside']}/{n} | {s['lead_ok']}/{n} "
-            f"| {s['end_ok']}/{n} | {_fmt(s['vhc_excess_max_deg'])} | {', '.join(s['generators'])} "
+            f"| {s['end_ok']}/{n} | {_fmt(s['vhc_excess_max_deg'])} | {_fmt(s['vhc_excess_relation_max_deg'])} "
+            f"| {', '.join(s['generators'])} "
             f"| {'pass' if s['pass'] else 'FAIL'} |"
         )
     return lines
@@ -554,6 +614,13 @@ def _issue12_section(summaries: dict[str, dict[str, Any]]) -> list[str]:
         f"{ISSUE12_TARGETS['vhc_excess_deg']} deg to its input per phase. Fusion `6axis` for units without a "
         "magnetometer, every other setting the default.", "",
         *issue12_table(summaries), "",
+        "VHC columns, per matched phase: the per-phase fit along the true motion against the truth, minus its "
+        "input's error. Old: the worst coordinate's fit error minus the worst coordinate's q_meas - q_true "
+        "(possibly another coordinate), which also holds the generator's own error carried by the constraint's "
+        "slope (the fit is given the pairs (theta_meas, q_meas), not q alone). Relation (the target's measure): "
+        "per coordinate, the fit's error minus the measured pairs' distance from the true relation, q_meas - "
+        "R(theta_meas) (`imupipe.vhc.relation`), then the worst; `benchmarks/vhc_excess_decomposition.py` "
+        "prints the parts per coordinate.", "",
         f"Scenarios failing a target: {len(failing)} of {len(summaries)}.",
         *(["", "First refusal per scenario:", *refusals] if refusals else []),
     ]  # fmt: skip

@@ -155,7 +155,21 @@ class VhcConfig(_Section):
     Defaults are those of :class:`imupipe.vhc.fit.VhcParams`."""
 
     degree: int = Field(
-        default=_VHC.degree, ge=1, le=9, description="[-] Polynomial degree of each constraint.", examples=[3]
+        default=_VHC.degree,
+        ge=1,
+        le=9,
+        description="[-] Polynomial degree of the pooled constraints (the controller's) and the lowest degree "
+        "of each per-phase fit.",
+        examples=[3],
+    )
+    max_degree: int | None = Field(
+        default=_VHC.max_degree,
+        ge=1,
+        le=9,
+        description="[-] Highest degree of a per-phase fit: per phase and coordinate, the lowest degree from "
+        "`degree` up whose RMS residual is within the angle's fusion uncertainty (q_std), else this one; "
+        "None, or not above `degree`: `degree` everywhere.",
+        examples=[7],
     )
     constrain_rest_poses: bool = Field(
         default=_VHC.constrain_rest_poses,

@@ -32,10 +32,10 @@ def run(inputs: VhcInputs, cfg: Config, out_dir: Path) -> StageResult:
     from imupipe.vhc.fit import VhcParams, fit_vhc
     from imupipe.viz.log import vhc_phase_series
 
-    t, q, qd, _ = inputs.angles.available_series()
+    t, q, qd, q_std = inputs.angles.available_series()
     choice = inputs.motion.choice
     params = params_from(cfg.vhc, VhcParams)
-    result = fit_vhc(t, q, qd, choice, params=params)
+    result = fit_vhc(t, q, qd, choice, params=params, q_std=q_std)
     doc = result.to_json()
     write_json(out_dir / OUTPUT, doc)
     summary = VhcSummary.from_document(result, doc)

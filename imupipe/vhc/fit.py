@@ -49,14 +49,21 @@ class VhcParams:
     """Settings of :func:`fit_vhc`.
 
     Attributes:
-        degree: Polynomial degree d of every phi_j (seed: 3).
+        degree: Polynomial degree d of every phi_j (seed: 3); the pooled fits (the controller's constraint)
+            always use it, and so does every per-phase fit when ``max_degree`` is None.
         constrain_rest_poses: Force phi_j through the rest poses before and after each phase.
         rest_window_s: Length [s] of the rest windows whose medians give those poses (typ. 0.3).
+        max_degree: Highest degree a per-phase fit may take (typ. 7): per phase and coordinate, the lowest
+            degree from ``degree`` up whose RMS residual is within the coordinate's fusion uncertainty (the RMS
+            of ``q_std`` over the phase; Morozov's discrepancy principle, :func:`select_degree`), else this one.
+            None, or not above ``degree``: ``degree`` everywhere (the seed's rule). Without ``q_std`` given to
+            :func:`fit_vhc`, ignored.
     """
 
     degree: int = 3
     constrain_rest_poses: bool = False
     rest_window_s: float = 0.3
+    max_degree: int | None = 7
 
 
 @dataclass(frozen=True)
@@ -150,6 +157,8 @@ def fit_constraints(
     theta_range: tuple[float, float] | None = None,
     rest: Sequence[tuple[float, Mapping[str, float]]] = (),
     weights: Mapping[str, float] | None = None,
+    noise_rad: Mapping[str, float] | None = None,
+    max_degree: int | None = None,
 ) -> ConstraintFit:
     """Fit phi_j for every coordinate on samples (theta_i, q_j,i); NaN samples are skipped per coordinate.
 
@@ -164,6 +173,10 @@ def fit_constraints(
         weights: ``{joint: w_j}`` of a generator that is a combination of coordinates, ``theta = sum_j w_j
             q_j``: their functions then satisfy ``sum_j w_j phi_j = theta`` exactly (module doc). None, or the
             generator's own ``{generator: 1}``: no constraint beyond ``phi_generator = theta``.
+        noise_rad: ``{name: sigma_j}`` [rad], each coordinate's measurement uncertainty over these samples;
+            with ``max_degree``, the degree of each coordinate is chosen by :func:`select_degree` (a
+            coordinate without a finite sigma keeps ``degree``). ``diagnostics["degrees"]`` lists them.
+        max_degree: Highest degree :func:`select_degree` may choose; None: ``degree`` for every coordinate.
     """
     th = np.asarray(theta_rad, dtype=float)
     ok_t = np.isfinite(th)
@@ -182,18 +195,18 @@ def fit_constraints(
         rest = [(t_r, _consistent_pose(pose, t_r, held)) for t_r, pose in rest]
     funcs: dict[str, SyncFunction] = {}
     rms: dict[str, float] = {}
-    cond = float(np.linalg.cond(legendre_design(th[ok_t], lo, hi, degree)))
     for name, values in q.items():
         y = np.asarray(values, dtype=float)
         ok = ok_t & np.isfinite(y)
         if name == generator:
             funcs[name] = SyncFunction.identity(lo, hi, degree)
         elif ok.sum() >= degree + 1:
-            a = legendre_design(th[ok], lo, hi, degree)
             pts = [(t_r, pose[name]) for t_r, pose in rest if np.isfinite(pose.get(name, np.nan))]
-            cm = legendre_design(np.array([t for t, _ in pts]), lo, hi, degree) if pts else None
-            dv = np.array([v for _, v in pts]) if pts else None
-            funcs[name] = SyncFunction(lo, hi, constrained_lstsq(a, y[ok], cm, dv))
+            sigma = (noise_rad or {}).get(name, np.nan)
+            if max_degree is not None and max_degree > degree and np.isfinite(sigma):
+                funcs[name] = select_degree(th[ok], y[ok], lo, hi, degree, max_degree, sigma, rest=pts)
+            else:
+                funcs[name] = _lstsq_function(th[ok], y[ok], lo, hi, degree, pts)
         else:
             continue
     _hold_combination(funcs, held, lo, hi, degree)
@@ -202,7 +215,70 @@ def fit_constraints(
             y = np.asarray(values, dtype=float)
             ok = ok_t & np.isfinite(y)
             rms[name] = float(np.sqrt(np.mean((y[ok] - funcs[name](th[ok])) ** 2)))
-    return ConstraintFit(kind, (lo, hi), funcs, rms, cond)
+    top = max(f.degree for f in funcs.values()) if funcs else degree
+    cond = float(np.linalg.cond(legendre_design(th[ok_t], lo, hi, top)))
+    diag: dict[str, Any] = {}
+    if max_degree is not None:
+        diag["degrees"] = {k: f.degree for k, f in funcs.items() if k != generator}
+    return ConstraintFit(kind, (lo, hi), funcs, rms, cond, diag)
+
+
+def _lstsq_function(
+    theta_rad: np.ndarray, y_rad: np.ndarray, lo: float, hi: float, degree: int, rest: Sequence[tuple[float, float]]
+) -> SyncFunction:
+    """The degree-``degree`` least-squares phi through finite samples, under the equality points ``rest``."""
+    a = legendre_design(theta_rad, lo, hi, degree)
+    cm = legendre_design(np.array([t for t, _ in rest]), lo, hi, degree) if rest else None
+    dv = np.array([v for _, v in rest]) if rest else None
+    return SyncFunction(lo, hi, constrained_lstsq(a, y_rad, cm, dv))
+
+
+#: A residual this small [rad] is rounding, not misfit: a held (constant) coordinate with a zero sigma.
+_ROUNDING_RAD = 1e-9
+
+
+def select_degree(
+    theta_rad: np.ndarray,
+    y_rad: np.ndarray,
+    lo: float,
+    hi: float,
+    min_degree: int,
+    max_degree: int,
+    noise_rad: float,
+    *,
+    rest: Sequence[tuple[float, float]] = (),
+) -> SyncFunction:
+    """The lowest-degree least-squares phi whose residual the measurement noise explains (discrepancy principle).
+
+    Degrees ``min_degree, min_degree + 1, ..., max_degree`` are fitted in turn; the first with an RMS residual
+    ``sqrt(mean((y - phi(theta))^2)) <= noise_rad`` is kept (Morozov: a misfit below the data's own uncertainty
+    carries no more information about the relation). A residual above it at every degree (the relation bends
+    more than a degree-``max_degree`` polynomial can, e.g. a coordinate moving while theta stalls) gives
+    ``max_degree``. Degrees that the samples (and equality points) cannot determine are not tried.
+
+    Args:
+        theta_rad: Finite generator samples (M,) [rad].
+        y_rad: The coordinate's finite samples (M,) [rad].
+        lo: Lower end of the scaling range [rad].
+        hi: Upper end [rad].
+        min_degree: First degree tried (the configured degree, seed: 3).
+        max_degree: Last degree tried.
+        noise_rad: The coordinate's 1-sigma measurement uncertainty [rad] (RMS of ``q_std`` over the samples).
+        rest: Equality points (theta_rest, q_rest) [rad] every candidate passes through.
+
+    Returns:
+        The chosen function (its ``degree`` says which).
+    """
+    best = _lstsq_function(theta_rad, y_rad, lo, hi, min_degree, rest)
+    tol = max(float(noise_rad), _ROUNDING_RAD)
+    for d in range(min_degree, max_degree + 1):
+        if theta_rad.size < d + 1:
+            break
+        f = best if d == min_degree else _lstsq_function(theta_rad, y_rad, lo, hi, d, rest)
+        best = f
+        if float(np.sqrt(np.mean((y_rad - f(theta_rad)) ** 2))) <= tol:
+            break
+    return best
 
 
 def _held_weights(
@@ -233,11 +309,16 @@ def _hold_combination(
     """Correct the joint functions in place so that ``sum_j w_j phi_j = theta`` exactly (module doc)."""
     if not w or not set(w) <= set(funcs):
         return
-    target = SyncFunction.identity(lo, hi, degree).legendre_coef
-    gap = sum(v * funcs[k].legendre_coef for k, v in w.items()) - target
+    top = max(degree, *(funcs[k].degree for k in w))  # per-coordinate degrees: the correction lifts all to one
+
+    def padded(c: np.ndarray) -> np.ndarray:
+        return np.pad(c, (0, top + 1 - c.size))
+
+    target = SyncFunction.identity(lo, hi, top).legendre_coef
+    gap = sum(v * padded(funcs[k].legendre_coef) for k, v in w.items()) - target
     norm = sum(v * v for v in w.values())
     for k, v in w.items():
-        funcs[k] = SyncFunction(lo, hi, funcs[k].legendre_coef - v * gap / norm)
+        funcs[k] = SyncFunction(lo, hi, padded(funcs[k].legendre_coef) - v * gap / norm)
 
 
 def velocity_residual(
@@ -293,6 +374,7 @@ def fit_vhc(
     choice: GeneratorChoice,
     *,
     params: VhcParams | None = None,
+    q_std: Mapping[str, np.ndarray] | None = None,
 ) -> VhcResult:
     """Fit q_j = phi_j(theta) per phase and pooled per kind (seed 004 eq. 5.1, default degree 3).
 
@@ -302,6 +384,9 @@ def fit_vhc(
         qd: Their velocities (N,) [rad/s] (for the consistency check; may be empty).
         choice: The motion generator and its monotone theta per phase (:func:`choose_generator`).
         params: :class:`VhcParams`.
+        q_std: The angles' 1-sigma uncertainty (N,) [rad] by name (``AnglesResult.q_std``): with
+            ``params.max_degree``, each per-phase fit's degree is chosen against it (:func:`select_degree`);
+            None: ``params.degree`` everywhere. The pooled fits always use ``params.degree``.
     """
     p = params or VhcParams()
     t = np.asarray(time_s, dtype=float)
@@ -323,11 +408,16 @@ def fit_vhc(
             )
             rest = [r for r in (_rest_pose(qa, theta_measured, w) for w in windows) if r is not None]
         qs = {k: v[sl] for k, v in qa.items()}
-        fit = fit_constraints(ph.kind, th, qs, g, p.degree, rest=rest, weights=weights)
+        noise = _phase_noise(q_std, sl) if q_std is not None and p.max_degree is not None else None
+        fit = fit_constraints(
+            ph.kind, th, qs, g, p.degree, rest=rest, weights=weights, noise_rad=noise,
+            max_degree=p.max_degree if noise is not None else None,
+        )  # fmt: skip
         diag: dict[str, Any] = {
             "start_s": float(t[ph.start_index]),
             "end_s": float(t[ph.end_index]),
             "rest_constraints": len(rest),
+            **fit.diagnostics,
         }
         if theta_rate is not None:
             qds = {k: np.asarray(v, dtype=float)[sl] for k, v in qd.items()}
@@ -342,6 +432,16 @@ def fit_vhc(
         _pooled(kind, fits, samples, g, p.degree, weights) for kind in dict.fromkeys(f.kind for f in fits)
     )
     return VhcResult(g, p.degree, tuple(fits), pooled, weights)
+
+
+def _phase_noise(q_std: Mapping[str, np.ndarray], window: slice) -> dict[str, float]:
+    """Per coordinate, the RMS [rad] of its finite ``q_std`` over ``window`` (NaN when none is finite)."""
+    out = {}
+    for k, v in q_std.items():
+        s = np.asarray(v, dtype=float)[window]
+        s = s[np.isfinite(s)]
+        out[k] = float(np.sqrt(np.mean(s**2))) if s.size else float("nan")
+    return out
 
 
 def _pooled(
