@@ -167,7 +167,8 @@ class VhcConfig(_Section):
         ge=1,
         le=9,
         description="[-] Highest degree of a per-phase fit: per phase and coordinate, the lowest degree from "
-        "`degree` up whose RMS residual is within the angle's fusion uncertainty (q_std), else this one; "
+        "`degree` up that this one would change by less than the angle's fusion uncertainty (RMS of q_std "
+        "over the phase), else this one; "
         "None, or not above `degree`: `degree` everywhere.",
         examples=[7],
     )

@@ -54,8 +54,8 @@ class VhcParams:
         constrain_rest_poses: Force phi_j through the rest poses before and after each phase.
         rest_window_s: Length [s] of the rest windows whose medians give those poses (typ. 0.3).
         max_degree: Highest degree a per-phase fit may take (typ. 7): per phase and coordinate, the lowest
-            degree from ``degree`` up whose RMS residual is within the coordinate's fusion uncertainty (the RMS
-            of ``q_std`` over the phase; Morozov's discrepancy principle, :func:`select_degree`), else this one.
+            degree from ``degree`` up that this one would change by less than the coordinate's fusion
+            uncertainty (RMS of ``q_std`` over the phase; :func:`select_degree`), else this one.
             None, or not above ``degree``: ``degree`` everywhere (the seed's rule). Without ``q_std`` given to
             :func:`fit_vhc`, ignored.
     """
@@ -204,7 +204,9 @@ def fit_constraints(
             pts = [(t_r, pose[name]) for t_r, pose in rest if np.isfinite(pose.get(name, np.nan))]
             sigma = (noise_rad or {}).get(name, np.nan)
             if max_degree is not None and max_degree > degree and np.isfinite(sigma):
-                funcs[name] = select_degree(th[ok], y[ok], lo, hi, degree, max_degree, sigma, rest=pts)
+                funcs[name] = select_degree(
+                    th[ok], y[ok], lo, hi, min_degree=degree, max_degree=max_degree, noise_rad=sigma, rest=pts
+                )
             else:
                 funcs[name] = _lstsq_function(th[ok], y[ok], lo, hi, degree, pts)
         else:
@@ -242,19 +244,24 @@ def select_degree(
     y_rad: np.ndarray,
     lo: float,
     hi: float,
+    *,
     min_degree: int,
     max_degree: int,
     noise_rad: float,
-    *,
     rest: Sequence[tuple[float, float]] = (),
 ) -> SyncFunction:
-    """The lowest-degree least-squares phi whose residual the measurement noise explains (discrepancy principle).
+    """The lowest-degree least-squares phi that a higher degree would change by less than the noise.
 
-    Degrees ``min_degree, min_degree + 1, ..., max_degree`` are fitted in turn; the first with an RMS residual
-    ``sqrt(mean((y - phi(theta))^2)) <= noise_rad`` is kept (Morozov: a misfit below the data's own uncertainty
-    carries no more information about the relation). A residual above it at every degree (the relation bends
-    more than a degree-``max_degree`` polynomial can, e.g. a coordinate moving while theta stalls) gives
-    ``max_degree``. Degrees that the samples (and equality points) cannot determine are not tried.
+    With ``phi_top`` the fit of the highest degree the samples determine (at most ``max_degree``), degrees
+    ``min_degree, min_degree + 1, ...`` are fitted in turn and the first with
+
+        sqrt(mean((phi_d(theta_i) - phi_top(theta_i))^2)) <= sigma_q
+
+    is kept: the shape the extra terms would add is below the angle's own 1-sigma uncertainty, so the data do
+    not resolve it (a discrepancy principle on the nested fits: without equality points the left side is
+    ``sqrt((RSS_d - RSS_top) / M)`` by Pythagoras). White noise moves nested fits apart by only about
+    ``sigma_q sqrt((top - d) / M)``, so noise alone never raises the degree; a relation the cubic cannot follow
+    (an arm swinging while the trunk leans) does. None within it: ``phi_top``.
 
     Args:
         theta_rad: Finite generator samples (M,) [rad].
@@ -262,23 +269,24 @@ def select_degree(
         lo: Lower end of the scaling range [rad].
         hi: Upper end [rad].
         min_degree: First degree tried (the configured degree, seed: 3).
-        max_degree: Last degree tried.
-        noise_rad: The coordinate's 1-sigma measurement uncertainty [rad] (RMS of ``q_std`` over the samples).
+        max_degree: Highest degree tried.
+        noise_rad: The coordinate's 1-sigma uncertainty sigma_q [rad] (RMS of ``q_std`` over the samples).
         rest: Equality points (theta_rest, q_rest) [rad] every candidate passes through.
 
     Returns:
         The chosen function (its ``degree`` says which).
     """
-    best = _lstsq_function(theta_rad, y_rad, lo, hi, min_degree, rest)
+    top = min(max_degree, theta_rad.size - 1)
+    if top <= min_degree:
+        return _lstsq_function(theta_rad, y_rad, lo, hi, min_degree, rest)
+    f_top = _lstsq_function(theta_rad, y_rad, lo, hi, top, rest)
+    ref = f_top(theta_rad)
     tol = max(float(noise_rad), _ROUNDING_RAD)
-    for d in range(min_degree, max_degree + 1):
-        if theta_rad.size < d + 1:
-            break
-        f = best if d == min_degree else _lstsq_function(theta_rad, y_rad, lo, hi, d, rest)
-        best = f
-        if float(np.sqrt(np.mean((y_rad - f(theta_rad)) ** 2))) <= tol:
-            break
-    return best
+    for d in range(min_degree, top):
+        f = _lstsq_function(theta_rad, y_rad, lo, hi, d, rest)
+        if float(np.sqrt(np.mean((f(theta_rad) - ref) ** 2))) <= tol:
+            return f
+    return f_top
 
 
 def _held_weights(
