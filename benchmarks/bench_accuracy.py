@@ -280,7 +280,9 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()
                            if k != choice.name})  # fmt: skip
         angle_err.append({k: _rms_deg(q[k][sel], truth_q[k][sel]) for k in per_phase[-1]})
-        coord_err.append(_vhc_decomposition(t, sel, theta_true, truth_q, q, gen, per_phase[-1], angle_err[-1]))
+        coord_err.append(
+            _vhc_decomposition(t, sel, theta_true, truth_q, q, gen, per_phase[-1], angle_err[-1])
+        )
     worst = [max(d.values()) for d in per_phase if d]
     # Per phase and coordinate: the fit's error, its input's (the measured relation's miss, same footing) and
     # the parts of the old excess (module doc of imupipe.vhc.relation; vhc_excess_decomposition.py prints them).
@@ -336,7 +338,9 @@ def _vhc_decomposition(
         approx = {}
         for d in (3, 5):
             series = np.polynomial.Legendre.fit(theta_true[ok], truth_q[k][sel][ok], d)
-            approx[d] = math.degrees(float(np.sqrt(np.mean((series(theta_true[ok]) - truth_q[k][sel][ok]) ** 2))))
+            approx[d] = math.degrees(
+                float(np.sqrt(np.mean((series(theta_true[ok]) - truth_q[k][sel][ok]) ** 2)))
+            )
         out[k] = {
             "vhc": vhc_deg[k], "input": input_deg[k], "relation_input": math.degrees(miss),
             "propagated": math.degrees(float(np.sqrt(np.mean(prop**2)))) if prop.size else math.nan,

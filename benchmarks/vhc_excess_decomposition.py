@@ -31,14 +31,20 @@ from bench_accuracy import _seeds, issue12_cases, run_case  # noqa: E402
 def decompose(rows: list[dict]) -> tuple[float, dict[str, dict[str, float]]]:
     """The old figure and, per coordinate, the worst per-coordinate excesses and the parts (module doc)."""
     old = max(
-        (v - a for r in rows for v, a in zip(r["vhc_rms_deg_per_phase"], r["angle_rms_deg_per_phase"], strict=True)),
+        (
+            v - a
+            for r in rows
+            for v, a in zip(r["vhc_rms_deg_per_phase"], r["angle_rms_deg_per_phase"], strict=True)
+        ),
         default=math.nan,
     )
     acc: dict[str, dict[str, list[float]]] = {}
     for r in rows:
         for phase in r.get("vhc_coordinates_deg_per_phase", []):
             for k, c in phase.items():
-                a = acc.setdefault(k, {"per-coord": [], "relation": [], "prop": [], "d3": [], "d5": [], "vhc": []})
+                a = acc.setdefault(
+                    k, {"per-coord": [], "relation": [], "prop": [], "d3": [], "d5": [], "vhc": []}
+                )
                 a["per-coord"].append(c["vhc"] - c["input"])
                 a["relation"].append(c["vhc"] - c["relation_input"])
                 a["prop"].append(c["propagated"])
@@ -66,7 +72,9 @@ def main(argv: list[str] | None = None) -> int:
     if unknown:
         print(f"unknown scenario(s) {unknown}; expected some of {sorted(cases)}", file=sys.stderr)
         return 2
-    print("| scenario | old | coordinate | vhc worst | per-coord | relation | prop (mean) | d3 floor | d5 floor |")
+    print(
+        "| scenario | old | coordinate | vhc worst | per-coord | relation | prop (mean) | d3 floor | d5 floor |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for name in wanted:
         old, parts = decompose(run_case(cases[name], args.seeds))

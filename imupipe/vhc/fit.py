@@ -3,7 +3,10 @@
 Per transition phase and pooled over every repetition of a kind, each coordinate j is fitted as a degree-d
 polynomial of the monotone generator theta (:mod:`imupipe.motion.generator`) in the scaled Legendre basis
 (:mod:`imupipe.vhc.basis`), optionally with equality constraints phi_j(theta_rest) = q_j_rest at the rest
-poses on either side of the phase. Diagnostics:
+poses on either side of the phase. The pooled fits (the controller's constraint) use the configured degree d;
+given the angles' ``q_std``, each per-phase fit takes, per coordinate, the lowest degree from d up to
+``VhcParams.max_degree`` that the data resolve (:func:`imupipe.vhc.degree.select_degree`; ``degrees`` in its
+diagnostics). Diagnostics:
 
 * ``rms_residual_rad``: RMS of q_j - phi_j(theta) over the phase;
 * ``velocity_rms_rad_s``: RMS of qd_j - phi_j'(theta) theta_dot (consistency of the constraint with the
@@ -37,11 +40,11 @@ from imupipe.jsonsafe import json_ready
 from imupipe.motion.generator import GeneratorChoice
 from imupipe.vhc.basis import (
     SyncFunction,
-    constrained_lstsq,
     legendre_design,
     monomial_roundoff_bound,
     particular_and_null_space,
 )
+from imupipe.vhc.degree import lstsq_function, select_degree
 
 
 @dataclass(frozen=True)
@@ -208,7 +211,7 @@ def fit_constraints(
                     th[ok], y[ok], lo, hi, min_degree=degree, max_degree=max_degree, noise_rad=sigma, rest=pts
                 )
             else:
-                funcs[name] = _lstsq_function(th[ok], y[ok], lo, hi, degree, pts)
+                funcs[name] = lstsq_function(th[ok], y[ok], lo, hi, degree, pts)
         else:
             continue
     _hold_combination(funcs, held, lo, hi, degree)
@@ -223,70 +226,6 @@ def fit_constraints(
     if max_degree is not None:
         diag["degrees"] = {k: f.degree for k, f in funcs.items() if k != generator}
     return ConstraintFit(kind, (lo, hi), funcs, rms, cond, diag)
-
-
-def _lstsq_function(
-    theta_rad: np.ndarray, y_rad: np.ndarray, lo: float, hi: float, degree: int, rest: Sequence[tuple[float, float]]
-) -> SyncFunction:
-    """The degree-``degree`` least-squares phi through finite samples, under the equality points ``rest``."""
-    a = legendre_design(theta_rad, lo, hi, degree)
-    cm = legendre_design(np.array([t for t, _ in rest]), lo, hi, degree) if rest else None
-    dv = np.array([v for _, v in rest]) if rest else None
-    return SyncFunction(lo, hi, constrained_lstsq(a, y_rad, cm, dv))
-
-
-#: A residual this small [rad] is rounding, not misfit: a held (constant) coordinate with a zero sigma.
-_ROUNDING_RAD = 1e-9
-
-
-def select_degree(
-    theta_rad: np.ndarray,
-    y_rad: np.ndarray,
-    lo: float,
-    hi: float,
-    *,
-    min_degree: int,
-    max_degree: int,
-    noise_rad: float,
-    rest: Sequence[tuple[float, float]] = (),
-) -> SyncFunction:
-    """The lowest-degree least-squares phi that a higher degree would change by less than the noise.
-
-    With ``phi_top`` the fit of the highest degree the samples determine (at most ``max_degree``), degrees
-    ``min_degree, min_degree + 1, ...`` are fitted in turn and the first with
-
-        sqrt(mean((phi_d(theta_i) - phi_top(theta_i))^2)) <= sigma_q
-
-    is kept: the shape the extra terms would add is below the angle's own 1-sigma uncertainty, so the data do
-    not resolve it (a discrepancy principle on the nested fits: without equality points the left side is
-    ``sqrt((RSS_d - RSS_top) / M)`` by Pythagoras). White noise moves nested fits apart by only about
-    ``sigma_q sqrt((top - d) / M)``, so noise alone never raises the degree; a relation the cubic cannot follow
-    (an arm swinging while the trunk leans) does. None within it: ``phi_top``.
-
-    Args:
-        theta_rad: Finite generator samples (M,) [rad].
-        y_rad: The coordinate's finite samples (M,) [rad].
-        lo: Lower end of the scaling range [rad].
-        hi: Upper end [rad].
-        min_degree: First degree tried (the configured degree, seed: 3).
-        max_degree: Highest degree tried.
-        noise_rad: The coordinate's 1-sigma uncertainty sigma_q [rad] (RMS of ``q_std`` over the samples).
-        rest: Equality points (theta_rest, q_rest) [rad] every candidate passes through.
-
-    Returns:
-        The chosen function (its ``degree`` says which).
-    """
-    top = min(max_degree, theta_rad.size - 1)
-    if top <= min_degree:
-        return _lstsq_function(theta_rad, y_rad, lo, hi, min_degree, rest)
-    f_top = _lstsq_function(theta_rad, y_rad, lo, hi, top, rest)
-    ref = f_top(theta_rad)
-    tol = max(float(noise_rad), _ROUNDING_RAD)
-    for d in range(min_degree, top):
-        f = _lstsq_function(theta_rad, y_rad, lo, hi, d, rest)
-        if float(np.sqrt(np.mean((f(theta_rad) - ref) ** 2))) <= tol:
-            return f
-    return f_top
 
 
 def _held_weights(
@@ -317,7 +256,9 @@ def _hold_combination(
     """Correct the joint functions in place so that ``sum_j w_j phi_j = theta`` exactly (module doc)."""
     if not w or not set(w) <= set(funcs):
         return
-    top = max(degree, *(funcs[k].degree for k in w))  # per-coordinate degrees: the correction lifts all to one
+    top = max(
+        degree, *(funcs[k].degree for k in w)
+    )  # per-coordinate degrees: the correction lifts all to one
 
     def padded(c: np.ndarray) -> np.ndarray:
         return np.pad(c, (0, top + 1 - c.size))

@@ -23,7 +23,8 @@ from motion_truth import make_case  # noqa: E402
 from imupipe.motion.generator import choose_generator  # noqa: E402
 from imupipe.motion.phases import detect_phases  # noqa: E402
 from imupipe.vhc.basis import scale  # noqa: E402
-from imupipe.vhc.fit import VhcParams, fit_vhc, select_degree  # noqa: E402
+from imupipe.vhc.degree import select_degree  # noqa: E402
+from imupipe.vhc.fit import VhcParams, fit_vhc  # noqa: E402
 
 LO, HI = -1.6, -0.05  # a thigh-like theta range [rad]
 
@@ -59,7 +60,12 @@ def test_the_true_degree_of_a_polynomial_relation_is_found(seed, degree, noise_d
 def test_an_exact_cubic_stays_cubic_and_a_relation_beyond_max_degree_gets_max_degree():
     th = theta_samples()
     rng = np.random.default_rng(3)
-    assert select_degree(th, legendre_relation(th, 3, rng), LO, HI, min_degree=3, max_degree=9, noise_rad=0.0).degree == 3
+    assert (
+        select_degree(
+            th, legendre_relation(th, 3, rng), LO, HI, min_degree=3, max_degree=9, noise_rad=0.0
+        ).degree
+        == 3
+    )
     y9 = legendre_relation(th, 9, rng)
     f = select_degree(th, y9, LO, HI, min_degree=3, max_degree=6, noise_rad=np.deg2rad(0.1))
     assert f.degree == 6

@@ -49,7 +49,9 @@ def excesses(theta_true: np.ndarray, q_true: np.ndarray, theta_meas: np.ndarray,
 def test_generator_error_alone_old_metric_shows_the_slope_term_the_new_one_zero():
     theta = motion()
     q = relation(theta)
-    e_theta = np.deg2rad(1.0) + np.deg2rad(0.5) * np.sin(np.linspace(0, np.pi, theta.size))  # smooth, no noise
+    e_theta = np.deg2rad(1.0) + np.deg2rad(0.5) * np.sin(
+        np.linspace(0, np.pi, theta.size)
+    )  # smooth, no noise
     theta_meas = theta + e_theta
     old, new, miss = excesses(theta, q, theta_meas, q)
     # inside the true range (the relation is unknown beyond it), the slope term R'(theta) e_theta
