@@ -111,6 +111,22 @@ def test_constraint_error_with_the_artefact_is_the_angle_error(seed: int) -> Non
     assert np.all(ang >= 0.3)  # the artefact puts every transition's worst coordinate above the clean floor
 
 
+@pytest.mark.parametrize("seed", SEEDS)
+def test_vhc_adds_at_most_0_3_deg_to_its_input_relation(seed: int) -> None:
+    """Issue 12 target on the fit's footing: per phase and coordinate, the fit along the true motion misses the
+    truth by at most 0.3 deg more than the measured pairs miss the true relation (imupipe.vhc.relation). The
+    old input figure (q_meas - q_true) also holds the generator's own error carried by the slope: nonzero here,
+    the reason the old column over-states the excess."""
+    r = chain("default", seed)
+    phases = r["vhc_coordinates_deg_per_phase"]
+    assert len(phases) == len(r["vhc_excess_relation_deg_per_phase"]) == 6
+    assert max(r["vhc_excess_relation_deg_per_phase"]) <= 0.3, r["vhc_excess_relation_deg_per_phase"]
+    assert max(c["propagated"] for ph in phases for c in ph.values()) > 0.1
+    for ph in phases:  # every fitted coordinate but the generator, each on most of its true phase
+        assert set(ph) == {"ankle", "knee", "hip", "shoulder", "shank", "trunk", "arm"}
+        assert all(c["fit_share"] > 0.8 and c["n_relation"] > 50 for c in ph.values()), ph
+
+
 def test_edge_refinement_stops_at_correlated_rest_noise() -> None:
     """Regression (imupipe/motion/activity.py, refine_edges): smoothed velocities are correlated, so the rest
     threshold is the noise of the averaged speed itself; crediting sigma / sqrt(window) let the edges creep up to
