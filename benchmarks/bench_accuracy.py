@@ -287,8 +287,11 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
     # Per phase and coordinate: the fit's error, its input's (the measured relation's miss, same footing) and
     # the parts of the old excess (module doc of imupipe.vhc.relation; vhc_excess_decomposition.py prints them).
     out["vhc_coordinates_deg_per_phase"] = [d for d in coord_err if d]
+    # (a coordinate whose measured theta never falls inside the true range has no relation figure: left out)
     out["vhc_excess_relation_deg_per_phase"] = [
-        max(c["vhc"] - c["relation_input"] for c in d.values()) for d in coord_err if d
+        max((c["vhc"] - c["relation_input"] for c in d.values() if c["n_relation"] > 0), default=math.nan)
+        for d in coord_err
+        if d
     ]
     # The one constraint per kind that a controller uses, evaluated along each repetition's own true motion.
     out["pooled_vhc_rms_deg_per_phase"] = [max(d.values()) for d in pooled_err if d]
@@ -451,7 +454,8 @@ def issue12_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         "vhc_excess_max_deg": max(excess, default=math.nan),
         # the same figure on the fit's footing, per coordinate (run_chain): the target's measure
         "vhc_excess_relation_max_deg": max(
-            (v for r in rows for v in r.get("vhc_excess_relation_deg_per_phase", [])), default=math.nan
+            (v for r in rows for v in r.get("vhc_excess_relation_deg_per_phase", []) if not math.isnan(v)),
+            default=math.nan,
         ),
         "generators": sorted({r["generator"] for r in rows}),
     }  # fmt: skip
