@@ -256,9 +256,8 @@ def _hold_combination(
     """Correct the joint functions in place so that ``sum_j w_j phi_j = theta`` exactly (module doc)."""
     if not w or not set(w) <= set(funcs):
         return
-    top = max(
-        degree, *(funcs[k].degree for k in w)
-    )  # per-coordinate degrees: the correction lifts all to one
+    # per-coordinate degrees (select_degree): the correction lifts every weighted joint to the highest
+    top = max(degree, *(funcs[k].degree for k in w))
 
     def padded(c: np.ndarray) -> np.ndarray:
         return np.pad(c, (0, top + 1 - c.size))
