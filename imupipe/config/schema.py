@@ -167,8 +167,8 @@ class VhcConfig(_Section):
         ge=1,
         le=9,
         description="[-] Highest degree of a per-phase fit: per phase and coordinate, the lowest degree from "
-        "`degree` up that this one would change by less than the angle's fusion uncertainty (RMS of q_std "
-        "over the phase), else this one; "
+        "`degree` up that this one does not improve beyond the angle's fusion uncertainty (RMS of q_std over "
+        "the phase; a chi-square test at 99 %), else this one; "
         "None, or not above `degree`: `degree` everywhere.",
         examples=[7],
     )

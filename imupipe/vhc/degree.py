@@ -3,9 +3,9 @@
 The seed fits every phi_j as a cubic. A relation the cubic cannot follow (an arm swinging forward and back
 while the thigh rises, a trunk leaning while the thigh stalls) leaves a shape error that no averaging removes;
 a higher degree everywhere would fit noise. :func:`select_degree` keeps the lowest degree that the highest
-determinable fit would change by less than the angle's own uncertainty; :mod:`imupipe.vhc.fit` calls it per
-phase and coordinate with the RMS of ``q_std`` (the pooled fits, the controller's constraint, keep the
-configured degree).
+determinable fit does not improve beyond the angle's own uncertainty (a chi-square test of the nested fits);
+:mod:`imupipe.vhc.fit` calls it per phase and coordinate with the RMS of ``q_std`` (the pooled fits, the
+controller's constraint, keep the configured degree).
 """
 
 from __future__ import annotations
@@ -13,6 +13,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.stats import chi2
 
 from imupipe.vhc.basis import SyncFunction, constrained_lstsq, legendre_design
 
@@ -45,6 +46,11 @@ def lstsq_function(
 _ROUNDING_RAD = 1e-9
 
 
+#: Confidence level of the degree test (:func:`select_degree`): a true degree is raised by noise alone in at
+#: most 1 % of the fits.
+LEVEL = 0.99
+
+
 def select_degree(
     theta_rad: np.ndarray,
     y_rad: np.ndarray,
@@ -56,18 +62,20 @@ def select_degree(
     noise_rad: float,
     rest: Sequence[tuple[float, float]] = (),
 ) -> SyncFunction:
-    """The lowest-degree least-squares phi that a higher degree would change by less than the noise.
+    """The lowest-degree least-squares phi that the highest determinable degree does not significantly improve.
 
     With ``phi_top`` the fit of the highest degree the samples determine (at most ``max_degree``), degrees
-    ``min_degree, min_degree + 1, ...`` are fitted in turn and the first with
+    ``min_degree, min_degree + 1, ...`` are fitted in turn and the first that passes the chi-square test of the
+    nested fits against the known noise is kept::
 
-        sqrt(mean((phi_d(theta_i) - phi_top(theta_i))^2)) <= sigma_q
+        sum_i (phi_d(theta_i) - phi_top(theta_i))^2 / sigma_q^2 <= chi2_{top - d}(LEVEL)
 
-    is kept: the shape the extra terms would add is below the angle's own 1-sigma uncertainty, so the data do
-    not resolve it (a discrepancy principle on the nested fits: without equality points the left side is
-    ``sqrt((RSS_d - RSS_top) / M)`` by Pythagoras). White noise moves nested fits apart by only about
-    ``sigma_q sqrt((top - d) / M)``, so noise alone never raises the degree; a relation the cubic cannot follow
-    (an arm swinging while the trunk leans) does. None within it: ``phi_top``.
+    Without equality points the left side is ``(RSS_d - RSS_top) / sigma_q^2`` (Pythagoras of nested least
+    squares), which for a relation of degree d and white noise of sigma_q is chi-square with ``top - d``
+    degrees of freedom: the F-test of the extra terms with the variance known instead of estimated. A sigma
+    above the white noise (the fused ``q_std`` also holds the slow artefact) makes the test conservative: the
+    degree rises only for a shape the noise cannot explain (an arm swinging while the trunk leans, a trunk
+    leaning while the thigh stalls). None passing: ``phi_top``.
 
     Args:
         theta_rad: Finite generator samples (M,) [rad].
@@ -87,9 +95,9 @@ def select_degree(
         return lstsq_function(theta_rad, y_rad, lo, hi, min_degree, rest)
     f_top = lstsq_function(theta_rad, y_rad, lo, hi, top, rest)
     ref = f_top(theta_rad)
-    tol = max(float(noise_rad), _ROUNDING_RAD)
+    var = max(float(noise_rad), _ROUNDING_RAD) ** 2
     for d in range(min_degree, top):
         f = lstsq_function(theta_rad, y_rad, lo, hi, d, rest)
-        if float(np.sqrt(np.mean((f(theta_rad) - ref) ** 2))) <= tol:
+        if float(np.sum((f(theta_rad) - ref) ** 2)) / var <= chi2.ppf(LEVEL, top - d):
             return f
     return f_top

@@ -57,8 +57,9 @@ class VhcParams:
         constrain_rest_poses: Force phi_j through the rest poses before and after each phase.
         rest_window_s: Length [s] of the rest windows whose medians give those poses (typ. 0.3).
         max_degree: Highest degree a per-phase fit may take (typ. 7): per phase and coordinate, the lowest
-            degree from ``degree`` up that this one would change by less than the coordinate's fusion
-            uncertainty (RMS of ``q_std`` over the phase; :func:`select_degree`), else this one.
+            degree from ``degree`` up that this one does not improve beyond the coordinate's fusion
+            uncertainty (RMS of ``q_std`` over the phase; a chi-square test, :func:`select_degree`), else
+            this one.
             None, or not above ``degree``: ``degree`` everywhere (the seed's rule). Without ``q_std`` given to
             :func:`fit_vhc`, ignored.
     """
