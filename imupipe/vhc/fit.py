@@ -3,7 +3,10 @@
 Per transition phase and pooled over every repetition of a kind, each coordinate j is fitted as a degree-d
 polynomial of the monotone generator theta (:mod:`imupipe.motion.generator`) in the scaled Legendre basis
 (:mod:`imupipe.vhc.basis`), optionally with equality constraints phi_j(theta_rest) = q_j_rest at the rest
-poses on either side of the phase. Diagnostics:
+poses on either side of the phase. The pooled fits (the controller's constraint) use the configured degree d;
+given the angles' ``q_std``, each per-phase fit takes, per coordinate, the lowest degree from d up to
+``VhcParams.max_degree`` that the data resolve (:func:`imupipe.vhc.degree.select_degree`; ``degrees`` in its
+diagnostics). Diagnostics:
 
 * ``rms_residual_rad``: RMS of q_j - phi_j(theta) over the phase;
 * ``velocity_rms_rad_s``: RMS of qd_j - phi_j'(theta) theta_dot (consistency of the constraint with the
@@ -37,11 +40,11 @@ from imupipe.jsonsafe import json_ready
 from imupipe.motion.generator import GeneratorChoice
 from imupipe.vhc.basis import (
     SyncFunction,
-    constrained_lstsq,
     legendre_design,
     monomial_roundoff_bound,
     particular_and_null_space,
 )
+from imupipe.vhc.degree import lstsq_function, select_degree
 
 
 @dataclass(frozen=True)
@@ -49,14 +52,22 @@ class VhcParams:
     """Settings of :func:`fit_vhc`.
 
     Attributes:
-        degree: Polynomial degree d of every phi_j (seed: 3).
+        degree: Polynomial degree d of every phi_j (seed: 3); the pooled fits (the controller's constraint)
+            always use it, and so does every per-phase fit when ``max_degree`` is None.
         constrain_rest_poses: Force phi_j through the rest poses before and after each phase.
         rest_window_s: Length [s] of the rest windows whose medians give those poses (typ. 0.3).
+        max_degree: Highest degree a per-phase fit may take (typ. 7): per phase and coordinate, the lowest
+            degree from ``degree`` up that this one does not improve beyond the coordinate's fusion
+            uncertainty (RMS of ``q_std`` over the phase; a chi-square test, :func:`select_degree`), else
+            this one.
+            None, or not above ``degree``: ``degree`` everywhere (the seed's rule). Without ``q_std`` given to
+            :func:`fit_vhc`, ignored.
     """
 
     degree: int = 3
     constrain_rest_poses: bool = False
     rest_window_s: float = 0.3
+    max_degree: int | None = 7
 
 
 @dataclass(frozen=True)
@@ -150,6 +161,8 @@ def fit_constraints(
     theta_range: tuple[float, float] | None = None,
     rest: Sequence[tuple[float, Mapping[str, float]]] = (),
     weights: Mapping[str, float] | None = None,
+    noise_rad: Mapping[str, float] | None = None,
+    max_degree: int | None = None,
 ) -> ConstraintFit:
     """Fit phi_j for every coordinate on samples (theta_i, q_j,i); NaN samples are skipped per coordinate.
 
@@ -164,6 +177,10 @@ def fit_constraints(
         weights: ``{joint: w_j}`` of a generator that is a combination of coordinates, ``theta = sum_j w_j
             q_j``: their functions then satisfy ``sum_j w_j phi_j = theta`` exactly (module doc). None, or the
             generator's own ``{generator: 1}``: no constraint beyond ``phi_generator = theta``.
+        noise_rad: ``{name: sigma_j}`` [rad], each coordinate's measurement uncertainty over these samples;
+            with ``max_degree``, the degree of each coordinate is chosen by :func:`select_degree` (a
+            coordinate without a finite sigma keeps ``degree``). ``diagnostics["degrees"]`` lists them.
+        max_degree: Highest degree :func:`select_degree` may choose; None: ``degree`` for every coordinate.
     """
     th = np.asarray(theta_rad, dtype=float)
     ok_t = np.isfinite(th)
@@ -182,18 +199,20 @@ def fit_constraints(
         rest = [(t_r, _consistent_pose(pose, t_r, held)) for t_r, pose in rest]
     funcs: dict[str, SyncFunction] = {}
     rms: dict[str, float] = {}
-    cond = float(np.linalg.cond(legendre_design(th[ok_t], lo, hi, degree)))
     for name, values in q.items():
         y = np.asarray(values, dtype=float)
         ok = ok_t & np.isfinite(y)
         if name == generator:
             funcs[name] = SyncFunction.identity(lo, hi, degree)
         elif ok.sum() >= degree + 1:
-            a = legendre_design(th[ok], lo, hi, degree)
             pts = [(t_r, pose[name]) for t_r, pose in rest if np.isfinite(pose.get(name, np.nan))]
-            cm = legendre_design(np.array([t for t, _ in pts]), lo, hi, degree) if pts else None
-            dv = np.array([v for _, v in pts]) if pts else None
-            funcs[name] = SyncFunction(lo, hi, constrained_lstsq(a, y[ok], cm, dv))
+            sigma = (noise_rad or {}).get(name, np.nan)
+            if max_degree is not None and max_degree > degree and np.isfinite(sigma):
+                funcs[name] = select_degree(
+                    th[ok], y[ok], lo, hi, min_degree=degree, max_degree=max_degree, noise_rad=sigma, rest=pts
+                )
+            else:
+                funcs[name] = lstsq_function(th[ok], y[ok], lo, hi, degree, pts)
         else:
             continue
     _hold_combination(funcs, held, lo, hi, degree)
@@ -202,7 +221,12 @@ def fit_constraints(
             y = np.asarray(values, dtype=float)
             ok = ok_t & np.isfinite(y)
             rms[name] = float(np.sqrt(np.mean((y[ok] - funcs[name](th[ok])) ** 2)))
-    return ConstraintFit(kind, (lo, hi), funcs, rms, cond)
+    top = max(f.degree for f in funcs.values()) if funcs else degree
+    cond = float(np.linalg.cond(legendre_design(th[ok_t], lo, hi, top)))
+    diag: dict[str, Any] = {}
+    if max_degree is not None:
+        diag["degrees"] = {k: f.degree for k, f in funcs.items() if k != generator}
+    return ConstraintFit(kind, (lo, hi), funcs, rms, cond, diag)
 
 
 def _held_weights(
@@ -233,11 +257,17 @@ def _hold_combination(
     """Correct the joint functions in place so that ``sum_j w_j phi_j = theta`` exactly (module doc)."""
     if not w or not set(w) <= set(funcs):
         return
-    target = SyncFunction.identity(lo, hi, degree).legendre_coef
-    gap = sum(v * funcs[k].legendre_coef for k, v in w.items()) - target
+    # per-coordinate degrees (select_degree): the correction lifts every weighted joint to the highest
+    top = max(degree, *(funcs[k].degree for k in w))
+
+    def padded(c: np.ndarray) -> np.ndarray:
+        return np.pad(c, (0, top + 1 - c.size))
+
+    target = SyncFunction.identity(lo, hi, top).legendre_coef
+    gap = sum(v * padded(funcs[k].legendre_coef) for k, v in w.items()) - target
     norm = sum(v * v for v in w.values())
     for k, v in w.items():
-        funcs[k] = SyncFunction(lo, hi, funcs[k].legendre_coef - v * gap / norm)
+        funcs[k] = SyncFunction(lo, hi, padded(funcs[k].legendre_coef) - v * gap / norm)
 
 
 def velocity_residual(
@@ -293,6 +323,7 @@ def fit_vhc(
     choice: GeneratorChoice,
     *,
     params: VhcParams | None = None,
+    q_std: Mapping[str, np.ndarray] | None = None,
 ) -> VhcResult:
     """Fit q_j = phi_j(theta) per phase and pooled per kind (seed 004 eq. 5.1, default degree 3).
 
@@ -302,6 +333,9 @@ def fit_vhc(
         qd: Their velocities (N,) [rad/s] (for the consistency check; may be empty).
         choice: The motion generator and its monotone theta per phase (:func:`choose_generator`).
         params: :class:`VhcParams`.
+        q_std: The angles' 1-sigma uncertainty (N,) [rad] by name (``AnglesResult.q_std``): with
+            ``params.max_degree``, each per-phase fit's degree is chosen against it (:func:`select_degree`);
+            None: ``params.degree`` everywhere. The pooled fits always use ``params.degree``.
     """
     p = params or VhcParams()
     t = np.asarray(time_s, dtype=float)
@@ -323,11 +357,16 @@ def fit_vhc(
             )
             rest = [r for r in (_rest_pose(qa, theta_measured, w) for w in windows) if r is not None]
         qs = {k: v[sl] for k, v in qa.items()}
-        fit = fit_constraints(ph.kind, th, qs, g, p.degree, rest=rest, weights=weights)
+        noise = _phase_noise(q_std, sl) if q_std is not None and p.max_degree is not None else None
+        fit = fit_constraints(
+            ph.kind, th, qs, g, p.degree, rest=rest, weights=weights, noise_rad=noise,
+            max_degree=p.max_degree if noise is not None else None,
+        )  # fmt: skip
         diag: dict[str, Any] = {
             "start_s": float(t[ph.start_index]),
             "end_s": float(t[ph.end_index]),
             "rest_constraints": len(rest),
+            **fit.diagnostics,
         }
         if theta_rate is not None:
             qds = {k: np.asarray(v, dtype=float)[sl] for k, v in qd.items()}
@@ -342,6 +381,16 @@ def fit_vhc(
         _pooled(kind, fits, samples, g, p.degree, weights) for kind in dict.fromkeys(f.kind for f in fits)
     )
     return VhcResult(g, p.degree, tuple(fits), pooled, weights)
+
+
+def _phase_noise(q_std: Mapping[str, np.ndarray], window: slice) -> dict[str, float]:
+    """Per coordinate, the RMS [rad] of its finite ``q_std`` over ``window`` (NaN when none is finite)."""
+    out = {}
+    for k, v in q_std.items():
+        s = np.asarray(v, dtype=float)[window]
+        s = s[np.isfinite(s)]
+        out[k] = float(np.sqrt(np.mean(s**2))) if s.size else float("nan")
+    return out
 
 
 def _pooled(
