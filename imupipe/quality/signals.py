@@ -79,7 +79,7 @@ def flat_tops(
         col = np.ascontiguousarray(x[:, i])
         fin = np.isfinite(col)
         finite = int(fin.sum())
-        if finite < 2 * min_samples:
+        if finite == 0 or finite < 2 * min_samples:  # an axis without a finite sample has no level
             continue
         for level in (float(np.max(col[fin])), float(np.min(col[fin]))):
             at_level, samples, runs, first, longest = _flat_top_runs(col, level, min_samples)

@@ -5,7 +5,7 @@ step), the gyro's path along a movement, and the flat tops of a signal."""
 from __future__ import annotations
 
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from imupipe.fusion.still import runs_of_true
@@ -109,7 +109,7 @@ def _reference_flat_tops(t: np.ndarray, x: np.ndarray, min_samples: int) -> list
     for i, axis in enumerate(AXES):
         col = x[:, i]
         fin = np.isfinite(col)
-        if fin.sum() < 2 * min_samples:
+        if not fin.any() or fin.sum() < 2 * min_samples:
             continue
         for level in (float(np.max(col[fin])), float(np.min(col[fin]))):
             at = fin & (np.abs(col - level) <= 1e-9 * abs(level) + 1e-12)
@@ -132,6 +132,7 @@ def _reference_flat_tops(t: np.ndarray, x: np.ndarray, min_samples: int) -> list
     clip=st.floats(0.3, 3.0),
     dead_axis=st.booleans(),
 )
+@example(seed=2647, n=2, min_samples=0, clip=1.0, dead_axis=False)  # an axis with no finite sample
 def test_flat_tops_follow_the_mask_definition(
     seed: int, n: int, min_samples: int, clip: float, dead_axis: bool
 ) -> None:
