@@ -274,6 +274,10 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
         sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
+        if (
+            gen.trimmed is not None
+        ):  # the constraint describes the sit-down up to the generator's turn, not the
+            sel &= t < gen.trimmed.start_s  # settling back after it (a reversal no q = Phi(theta) can follow)
         # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
         theta_true = (truth_q[choice.name] if choice.name in truth_q
                       else sum(w * truth_q[j] for j, w in choice.weights.items()))[sel]  # fmt: skip
