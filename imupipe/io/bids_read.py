@@ -312,7 +312,9 @@ def read_bids_records(source: str | os.PathLike[str]) -> list[SensorRecord]:
         return _point_record(rec, item[0], item[1], counter, lines, channels_path, header, timing)
 
     # Tracked points in threads (numpy releases the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
-    out = [r for r in map_ordered(point_record, list(groups.items())) if r is not None]
+    out = [
+        r for r in map_ordered(point_record, list(groups.items()), n_bytes=rec.data.nbytes) if r is not None
+    ]
     if out and rec.warnings:  # the file's own warnings (a cut last line) go with its first record, once
         out[0] = dataclasses.replace(out[0], warnings=(*rec.warnings, *out[0].warnings))
     if not out:

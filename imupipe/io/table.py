@@ -373,6 +373,7 @@ def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = Non
             parsed[job[0]].warnings if job[1] == 0 else (),
         ),
         jobs,
+        n_bytes=sum(v.nbytes for t in parsed.values() for v in t.values.values()),
     )
 
 

@@ -155,6 +155,17 @@ def _by_device(records: Sequence[SensorRecord]) -> dict[str, SensorRecord]:
     return by_id
 
 
+def _record_bytes(rec: SensorRecord) -> int:
+    """The bytes of a record's streams (what placing it on the common time base reads and writes)."""
+    arrays = (
+        rec.acc_in_sensor_mps2,
+        rec.gyr_in_sensor_rad_s,
+        rec.mag_in_sensor_au,
+        rec.global_from_sensor_quat_wxyz,
+    )
+    return sum(a.nbytes for a in arrays if a is not None)
+
+
 def synchronise(
     records: Sequence[SensorRecord],
     *,
@@ -200,6 +211,7 @@ def synchronise(
     placed = map_ordered(
         lambda job: synced_sensor(job[0], job[1], lo, hi, max_interp_gap),
         list(zip(usable, usable_counters, strict=True)),
+        n_bytes=sum(_record_bytes(r) for r in usable),
     )
     synced = {s.device_id: s for s in placed}
     frame, header_frame, frame_warnings = global_frame_of(ordered, synced)

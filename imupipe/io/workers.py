@@ -16,7 +16,7 @@ from typing import TypeVar
 
 import pandas as pd
 
-__all__ = ["MAX_WORKERS", "beside", "map_ordered", "worker_count"]
+__all__ = ["MAX_WORKERS", "THREADED_MAX_BYTES", "beside", "map_ordered", "worker_count"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -25,6 +25,13 @@ B = TypeVar("B")
 
 #: Most threads a read runs its pieces in (pandas' parallel reader stops at 6).
 MAX_WORKERS = 4
+
+#: Largest read [bytes] whose pieces run in threads; a larger one runs them in order. Each thread allocates
+#: its buffers in a malloc arena of its own that keeps them after the read: on a 60-minute 4-sensor recording
+#: (187 MB of exports) the threaded read raised the process's peak up to the fusion stage from 915 to 1245 MB
+#: and slowed the next stage (fusion 2.7 -> 4.3 s), for a read of 1-2 s in a run of 26 s. Below this size
+#: (about 15 minutes of four 9-axis sensors at 100 Hz) the threads shorten the read and the arenas stay small.
+THREADED_MAX_BYTES = 64 * 2**20
 
 
 def worker_count(n_tasks: int) -> int:
@@ -41,15 +48,19 @@ def worker_count(n_tasks: int) -> int:
     return max(1, min(n_tasks, cpus, MAX_WORKERS))
 
 
-def map_ordered(fn: Callable[[T], R], items: Sequence[T], *, workers: int | None = None) -> list[R]:
-    """``[fn(x) for x in items]`` computed in ``workers`` threads (None: :func:`worker_count`).
+def map_ordered(
+    fn: Callable[[T], R], items: Sequence[T], *, workers: int | None = None, n_bytes: int = 0
+) -> list[R]:
+    """``[fn(x) for x in items]`` computed in ``workers`` threads (None: :func:`worker_count`); in order, in this
+    thread, when the read is larger than :data:`THREADED_MAX_BYTES` (``n_bytes``: the data the pieces read or
+    place [bytes]; 0: unknown, small).
 
     Raises:
         Exception: Whatever ``fn`` raises for the first failing item in the order of ``items`` (the items not
             started by then are not computed).
     """
     n = worker_count(len(items)) if workers is None else max(1, min(workers, len(items)))
-    if n <= 1:
+    if n <= 1 or n_bytes > THREADED_MAX_BYTES:
         return [fn(x) for x in items]
     with ThreadPoolExecutor(max_workers=n, thread_name_prefix="imupipe-read") as pool:
         futures = [pool.submit(fn, x) for x in items]

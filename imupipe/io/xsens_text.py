@@ -223,7 +223,15 @@ def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
     Raises:
         XsensFormatError: As :func:`read_export`, for the first file in ``paths`` that fails.
     """
-    return map_ordered(read_export, paths)
+    return map_ordered(read_export, paths, n_bytes=sum(_size_bytes(p) for p in paths))
+
+
+def _size_bytes(path: str | os.PathLike[str]) -> int:
+    """The file's size [bytes], 0 when it cannot be read (reading it names the problem)."""
+    try:
+        return os.path.getsize(path)
+    except OSError:
+        return 0
 
 
 def _read_mapped(p: Path) -> SensorRecord | None:

@@ -93,6 +93,23 @@ def test_map_ordered_keeps_the_order_and_raises_the_first_failure_in_order():
     assert map_ordered(slow_square, [], workers=3) == []
 
 
+def test_a_read_larger_than_the_bound_runs_in_this_thread_in_order():
+    """Above THREADED_MAX_BYTES the pieces run in the calling thread (the threads' malloc arenas would keep an
+    hour-long recording's buffers); at or below it, in threads; the results are the same either way."""
+    import threading
+
+    from imupipe.io.workers import THREADED_MAX_BYTES
+
+    def name_and_square(x: int) -> tuple[str, int]:
+        return threading.current_thread().name, x * x
+
+    big = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=THREADED_MAX_BYTES + 1)
+    assert {n for n, _ in big} == {threading.current_thread().name}
+    small = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=THREADED_MAX_BYTES)
+    assert all(n.startswith("imupipe-read") for n, _ in small)
+    assert [v for _, v in big] == [v for _, v in small] == [x * x for x in range(6)]
+
+
 @settings(max_examples=60, deadline=None)
 @given(
     data=st.binary(max_size=3000),
