@@ -9,14 +9,14 @@ loop of §4.2; the sweep is the table a physiotherapist chooses beta from (§4.4
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
 
 from imupipe.balance.assist import AssistParams
 from imupipe.balance.seat import SeatContact
-from imupipe.balance.transparency import AssistedSimParams, WearerModel, simulate_assisted, sweep_row
+from imupipe.balance.transparency import AssistedSimParams, WearerModel, simulate_betas, sweep_row
 from imupipe.balance.zmp import SupportGeometry
 from imupipe.conventions import JOINTS
 from imupipe.jsonsafe import finite_or_none, finite_range
@@ -105,20 +105,18 @@ def assisted_documents(
     )
     assert seat is not None  # reps is empty without a seat
     on_seat = seat.contact[s].astype(float)
-    results = {
-        b: simulate_assisted(
-            model.pin_model,
-            t,
-            q,
-            qd,
-            qdd,
-            wearer=wearer,
-            params=replace(base, beta=b),
-            support=support,
-            seated=on_seat,
-        )
-        for b in sorted({*tc.betas, 1.0})
-    }
+    results = simulate_betas(
+        model.pin_model,
+        t,
+        q,
+        qd,
+        qdd,
+        wearer=wearer,
+        params=base,
+        betas=sorted({*tc.betas, 1.0}),
+        support=support,
+        seated=on_seat,
+    )
     rows = tuple(
         {k: (finite_or_none(v) if isinstance(v, float) else v) for k, v in sweep_row(b, results[b]).items()}
         for b in tc.betas

@@ -11,6 +11,7 @@ controls; beta = 0 is tutoring (the exoskeleton imposes the motion), beta = 1 co
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -218,6 +219,37 @@ def sweep_row(beta: float, r: AssistedSimResult) -> dict[str, float]:
     return row
 
 
+def simulate_betas(
+    pin_model: object,
+    time_s: np.ndarray,
+    q_des: np.ndarray,
+    qd_des: np.ndarray,
+    qdd_des: np.ndarray,
+    *,
+    wearer: WearerModel,
+    params: AssistedSimParams,
+    betas: Sequence[float],
+    support: SupportGeometry | None = None,
+    seated: np.ndarray | None = None,
+) -> dict[float, AssistedSimResult]:
+    """:func:`simulate_assisted` of the planned motion at each transparency beta [-] of ``betas`` (each once),
+    every other setting ``params``'."""
+    return {
+        beta: simulate_assisted(
+            pin_model,
+            time_s,
+            q_des,
+            qd_des,
+            qdd_des,
+            wearer=wearer,
+            params=replace(params, beta=beta),
+            support=support,
+            seated=seated,
+        )
+        for beta in dict.fromkeys(betas)
+    }
+
+
 def beta_sweep(
     pin_model: object,
     time_s: np.ndarray,
@@ -232,18 +264,16 @@ def beta_sweep(
     seated: np.ndarray | None = None,
 ) -> list[dict[str, float]]:
     """The physiotherapist's table: tracking error, interaction torque and balance margin against beta."""
-    rows = []
-    for beta in betas:
-        r = simulate_assisted(
-            pin_model,
-            time_s,
-            q_des,
-            qd_des,
-            qdd_des,
-            wearer=wearer,
-            params=replace(params, beta=beta),
-            support=support,
-            seated=seated,
-        )
-        rows.append(sweep_row(beta, r))
-    return rows
+    results = simulate_betas(
+        pin_model,
+        time_s,
+        q_des,
+        qd_des,
+        qdd_des,
+        wearer=wearer,
+        params=params,
+        betas=betas,
+        support=support,
+        seated=seated,
+    )
+    return [sweep_row(beta, results[beta]) for beta in betas]

@@ -11,7 +11,7 @@ hide its own stillness).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 
@@ -62,14 +62,37 @@ def still_samples(
         acc_tol_mps2: Still when the smoothed | |acc| - g | is below this [m/s^2].
         gravity_mps2: The g the specific force norm is compared with [m/s^2].
     """
-    width = max(1, int(round(smoothing_s * rate_hz)))
-    masks = []
-    for norm in rate_norm_by_sensor.values():
-        masks.append(moving_average(np.asarray(norm, dtype=float), width) < rate_max_rad_s)
-    for norm in (acc_norm_by_sensor or {}).values():
-        dev = moving_average(np.abs(np.asarray(norm, dtype=float) - gravity_mps2), width)
-        masks.append(dev < acc_tol_mps2)
+    width = smoothing_width(smoothing_s, rate_hz)
+    masks = [rate_still(norm, width, rate_max_rad_s) for norm in rate_norm_by_sensor.values()]
+    masks += [
+        acc_still(norm, width, acc_tol_mps2, gravity_mps2) for norm in (acc_norm_by_sensor or {}).values()
+    ]
     return np.logical_and.reduce(masks)
+
+
+def smoothing_width(smoothing_s: float, rate_hz: float) -> int:
+    """The still test's moving-average width [samples] for ``smoothing_s`` [s] at ``rate_hz`` [Hz] (at least 1)."""
+    return max(1, int(round(smoothing_s * rate_hz)))
+
+
+def rate_still(rate_norm: np.ndarray, width: int, rate_max_rad_s: float) -> np.ndarray:
+    """(N,) the still test's rate half: the ``width``-sample moving average of ``rate_norm`` [rad/s] below
+    ``rate_max_rad_s`` (NaN: not still)."""
+    return moving_average(np.asarray(rate_norm, dtype=float), width) < rate_max_rad_s
+
+
+def acc_still(acc_norm: np.ndarray, width: int, acc_tol: float, gravity: float) -> np.ndarray:
+    """(N,) the still test's accelerometer half: the ``width``-sample moving average of ``| acc_norm - gravity |``
+    below ``acc_tol`` (any unit, the same for the three; NaN: not still)."""
+    return moving_average(np.abs(np.asarray(acc_norm, dtype=float) - gravity), width) < acc_tol
+
+
+def mask_of_runs(n: int, runs: Sequence[tuple[int, int]] | np.ndarray) -> np.ndarray:
+    """(n,) True on the rows of the ``(start, stop)`` runs (stop exclusive): the inverse of :func:`runs_of_true`."""
+    mask = np.zeros(n, dtype=bool)
+    for a, b in runs:
+        mask[a:b] = True
+    return mask
 
 
 def runs_of_true(mask: np.ndarray, min_samples: int = 1) -> list[tuple[int, int]]:

@@ -217,7 +217,8 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
 
 def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
     """:func:`read_export` of each file, in the order given, read in threads (:mod:`~imupipe.io.workers`: Arrow's
-    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own. Each
+    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own; in
+    order in this thread when the files together exceed :data:`~imupipe.io.workers.THREADED_MAX_BYTES`. Each
     file is read alone, so the records are those of one thread.
 
     Raises:

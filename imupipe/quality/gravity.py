@@ -28,6 +28,7 @@ from numba import njit
 
 from imupipe.constants import DEG_PER_RAD, RAD_PER_DEG
 from imupipe.fusion.kernels import quat_exp, quat_mul, quat_normalise
+from imupipe.fusion.still import mask_of_runs
 from imupipe.quality.params import QualityParams
 
 #: Candidate fixes of the gyro: name -> factor per axis applied to the rate as read.
@@ -190,14 +191,6 @@ def _anchors(runs: np.ndarray, inset: int, span: int, *, at_end: bool) -> tuple[
     return (stop - ins - spn, stop - ins) if at_end else (start + ins, start + ins + spn)
 
 
-def _in_runs(n: int, runs: np.ndarray) -> np.ndarray:
-    """(n,) True on the rows of the disjoint ``(start, stop)`` runs (M, 2)."""
-    edges = np.zeros(n + 1, dtype=np.int64)
-    np.add.at(edges, runs[:, 0], 1)
-    np.add.at(edges, runs[:, 1], -1)
-    return np.cumsum(edges[:n]) > 0
-
-
 def _bridged(time_s: np.ndarray, rate: np.ndarray, has: np.ndarray) -> np.ndarray:
     """The rate with rows lacking a sample interpolated linearly in time (0 where nothing is known)."""
     if has.all():
@@ -247,7 +240,7 @@ def check_gyro_against_gravity(
     inset = max(1, int(round(0.5 * params.still_smoothing_s / dt_s)))
     span = max(1, int(round(ANCHOR_S / dt_s)))
     run_rows = np.asarray(runs, dtype=np.int64).reshape(-1, 2)
-    still_rows = np.flatnonzero(_in_runs(t.size, run_rows) & has)
+    still_rows = np.flatnonzero(mask_of_runs(t.size, run_rows) & has)
     # the gyro's rate at rest; the median, as the windows' ends catch the start and end of the movements
     bias = np.median(gyr[still_rows], axis=0) if still_rows.size else np.zeros(3)
     # one movement between each still window's tail anchor and the next window's head anchor

@@ -1,8 +1,9 @@
 """Each sensor's still windows from its accelerometer alone, and the specific-force norm at rest.
 
-The still test is that of :func:`imupipe.fusion.still.still_samples` (each signal smoothed once) on the rate at which the measured gravity direction
-turns in the sensor frame (:func:`~imupipe.fusion.still.gravity_direction_rate`) and on the specific-force norm
-relative to the sensor's own rest norm: neither uses the gyro (whose unit or axes are what the checks question)
+The still test is that of :func:`imupipe.fusion.still.still_samples` (its halves ``rate_still``, ``acc_still``)
+on the rate at which the measured gravity direction turns in the sensor frame
+(:func:`~imupipe.fusion.still.gravity_direction_rate`) and on the specific-force norm relative to the sensor's
+own rest norm: neither uses the gyro (whose unit or axes are what the checks question)
 nor g (a mis-scaled accelerometer keeps its still windows, and its rest norm is what is measured). The rest norm
 is found in two passes: the median norm over the direction-still samples, then over the samples that are also
 within ``still_acc_tol`` of it.
@@ -14,7 +15,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from imupipe.fusion.still import gravity_direction_rate, moving_average, runs_of_true
+from imupipe.fusion.still import (
+    acc_still,
+    gravity_direction_rate,
+    mask_of_runs,
+    rate_still,
+    runs_of_true,
+    smoothing_width,
+)
 from imupipe.quality.params import QualityParams
 
 
@@ -51,21 +59,18 @@ def rest_windows(
     norm = np.linalg.norm(acc, axis=1)
     half_width = max(1, int(round(0.5 * params.still_smoothing_s * rate_hz)))
     rate = gravity_direction_rate(acc, 1.0 / rate_hz, half_width)
-    # still_samples' test, its two signals smoothed once each: the direction's rate, then the norm relative to
-    # the rough rest norm
-    width = max(1, int(round(params.still_smoothing_s * rate_hz)))
-    slow = (moving_average(rate, width) < params.still_rate_max_rad_s) & np.isfinite(norm)
+    # still_samples' test, its two halves each once: the direction's rate, then the norm relative to the rough
+    # rest norm (which the rate half's windows give)
+    width = smoothing_width(params.still_smoothing_s, rate_hz)
+    slow = rate_still(rate, width, params.still_rate_max_rad_s) & np.isfinite(norm)
     if not slow.any():
         return RestWindows((), float("nan"), 0)
     rough = float(np.median(norm[slow]))
     if not rough > 0:
         return RestWindows((), float("nan"), 0)
-    still = slow & (moving_average(np.abs(norm / rough - 1.0), width) < params.still_acc_tol)
+    still = slow & acc_still(norm / rough, width, params.still_acc_tol, 1.0)
     need = max(2, int(np.ceil(params.still_min_duration_s * rate_hz)))
     runs = tuple(runs_of_true(still, need))
-    in_runs = np.zeros(norm.size, dtype=bool)
-    for a, b in runs:
-        in_runs[a:b] = True
-    rows = norm[in_runs]
+    rows = norm[mask_of_runs(norm.size, runs)]
     rest = float(np.median(rows)) if rows.size else float("nan")
     return RestWindows(runs, rest, int(rows.size))

@@ -388,7 +388,8 @@ def simulate_closed_loop(
 
     tau_prev: float | None = None
     force = np.zeros(n)
-    if opts.hold_compensation and opts.mode == "sampled":
+    compensate = opts.hold_compensation and opts.mode == "sampled"
+    if compensate:
         # the prediction of the first sample needs an output held before it: the law's at the start (zero
         # torque would predict the body falling under gravity, a state off the orbit by ~dt g / 2)
         try:
@@ -419,7 +420,7 @@ def simulate_closed_loop(
         if opts.noise_q > 0 or opts.noise_qd > 0:
             meas += np.concatenate([rng.normal(0.0, opts.noise_q, n), rng.normal(0.0, opts.noise_qd, n)])
         now = meas
-        if opts.hold_compensation and opts.mode == "sampled":
+        if compensate:
             nominal = controller.system.model
             qdd = nominal.forward_dynamics(meas[:n], meas[n:], force)
             meas = meas + 0.5 * dt * np.concatenate([meas[n:], qdd])
@@ -429,7 +430,7 @@ def simulate_closed_loop(
             # sample ahead, whose x_perp is not the state's (an exact start would read ~0.02, not 0)
             tau_now, xp_now = (
                 (out.tau_s, out.x_perp)
-                if now is meas
+                if not compensate
                 else controller.transverse_state(now[:n], now[n:], tau_prev)
             )
         except ImupipeError as err:

@@ -4,6 +4,7 @@ a mapped table or Motion-BIDS file (the same values as one read into memory)."""
 
 from __future__ import annotations
 
+import os
 import shutil
 from pathlib import Path
 
@@ -65,7 +66,7 @@ def test_threaded_read_raises_the_first_failing_file_in_order(tmp_path, monkeypa
 
 def test_worker_count_is_bounded_by_tasks_cpus_and_the_cap():
     assert worker_count(0) == 1 and worker_count(1) == 1
-    assert 1 <= worker_count(100) <= workers.MAX_WORKERS
+    assert worker_count(100) == min(len(os.sched_getaffinity(0)), workers.MAX_WORKERS)
     assert worker_count(2) <= 2
     with pd.option_context("mode.max_threads", 1):  # pandas' knob sets both
         assert worker_count(100) == 1
