@@ -251,6 +251,8 @@ def feasible_problem(run_dir: Path, changes: dict[str, Any]) -> FeasibleVhcProbl
     )  # "Hermite-Simpson, 60 intervals"
     if "min_rate_fraction" in changes:
         options["min_rate_rad_s"] = changes.pop("min_rate_fraction") * block["recorded"]["mean_rate_rad_s"]
+    # the run's range of motion (a run before it had none: {} reproduces it); a change may replace it
+    options["rom_deg"] = block.get("rom_deg", {})
     options.update(changes)
     weights = block["generator_weights"]
     return FeasibleVhcProblem(

@@ -8,6 +8,7 @@ the package. Relative paths are resolved against the folder of the config file t
 
 from __future__ import annotations
 
+import math
 from typing import Any, Literal
 
 from pydantic import Field, model_validator
@@ -22,6 +23,7 @@ from imupipe.config.interaction import (
 )
 from imupipe.config.quality import QualityConfig
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
+from imupipe.control.feasible_rom import DEFAULT_ROM_DEG
 from imupipe.control.synthesis import build_controller_problem
 from imupipe.motion.generator import GeneratorParams, choose_generator
 from imupipe.motion.params import PhaseParams
@@ -354,6 +356,28 @@ class ControlConfig(_Section):
         " fitted path (keeps the reduced dynamics away from alpha = 0).",
         examples=[0.05],
     )
+    feasible_rom_deg: dict[str, tuple[float, float]] = Field(
+        default_factory=lambda: dict(DEFAULT_ROM_DEG),
+        description="[deg] Range of motion {joint = [lowest, highest]} of the feasible VHC, in the model's joint"
+        " signs (ankle + dorsiflexion, knee + hyperextension, hip + flexion, shoulder + extension), enforced along"
+        " the whole path and checked after the solve (a path outside is refused with the joint, its angle and the"
+        " limit). Default: typical adult values (AAOS; Soucie et al. 2011; imupipe.control.feasible_rom) "
+        + ", ".join(f"{j} [{lo:g}, {hi:g}]" for j, (lo, hi) in DEFAULT_ROM_DEG.items())
+        + ". A table given replaces the default whole (list every joint to limit);"
+        " a joint the model lacks is not limited; {}: no limits (the programme may then fold the trunk onto the"
+        " thighs, hip ~170-200 deg, on the alpha < 0 branch).",
+        examples=[{"ankle": [-50.0, 40.0], "knee": [-140.0, 5.0], "hip": [-30.0, 125.0]}],
+    )
+
+    @model_validator(mode="after")
+    def _rom_pairs(self) -> ControlConfig:
+        for joint, (low, high) in self.feasible_rom_deg.items():
+            if not (math.isfinite(low) and math.isfinite(high) and low < high):
+                raise ValueError(
+                    f"feasible_rom_deg.{joint}: expected [lowest, highest] in deg with lowest < highest, got"
+                    f" [{low}, {high}]"
+                )
+        return self
 
 
 class SimulationConfig(_Section):

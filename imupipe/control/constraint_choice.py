@@ -8,7 +8,7 @@ from the recorded start (or from rest), through the fitted range, to its end.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -36,6 +36,8 @@ class FeasibleSettings:
             recorded mean rate.
         min_rate_fraction: See ``min_rate_rad_s`` [-].
         max_rate_rad_s: Maximum ``|thetad|`` [rad/s]; None: the recorded peak rate of the generator.
+        rom_deg: ``{joint: (lowest, highest)}`` [deg], the joints' range of motion
+            (:mod:`imupipe.control.feasible_rom`); ``{}``: none.
     """
 
     degree: int | None
@@ -44,6 +46,7 @@ class FeasibleSettings:
     min_rate_rad_s: float | None
     min_rate_fraction: float
     max_rate_rad_s: float | None
+    rom_deg: Mapping[str, Sequence[float]]
 
 
 @dataclass(frozen=True)
@@ -168,6 +171,7 @@ def feasible_constraint(
         min_rate_rad_s=min_rate,
         max_rate_rad_s=max_rate,
         generator_weights=None if fitted.is_joint_generator else fitted.weights_by_joint(),
+        rom_deg=s.rom_deg,
     )
     result = problem.solve()
     block = result.to_json()

@@ -58,6 +58,14 @@ from scipy.optimize import brentq
 
 from imupipe.constants import DEG_PER_RAD
 from imupipe.control.feasible_nlp import Attempt, solve_signs
+from imupipe.control.feasible_rom import (
+    DEFAULT_ROM_DEG,
+    ROM_CHECK_TOL_DEG,
+    JointLimit,
+    joint_limits,
+    posture_extremes_deg,
+    rom_excesses,
+)
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
@@ -100,6 +108,9 @@ class FeasibleVhcProblem:
         generator_weights: ``{joint: w_j}`` of a combination generator ``theta = w^T q`` [-]; None: a joint.
             The free variables are then the joints but the eliminated one, whose function follows from
             ``w^T Phi = theta``; its departure from the fit counts in the objective like the others'.
+        rom_deg: ``{joint: (lowest, highest)}`` [deg], the joints' range of motion (contract signs,
+            :mod:`imupipe.control.feasible_rom`), enforced at every node and midpoint and checked on a dense grid
+            after the solve; a joint the model lacks is not limited; ``{}``: no limits.
     """
 
     model: PlanarModel
@@ -121,13 +132,16 @@ class FeasibleVhcProblem:
     max_iter: int = 1000
     check_tol: float = 1e-3
     generator_weights: Mapping[str, float] | None = None
+    rom_deg: Mapping[str, Sequence[float]] = field(default_factory=lambda: dict(DEFAULT_ROM_DEG))
     fitted: VirtualConstraint = field(init=False, repr=False)
+    limits: tuple[JointLimit, ...] = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
         fitted = VirtualConstraint.from_polynomials(
             self.model.joint_names, self.generator, self.polynomials, self.generator_weights
         )
         object.__setattr__(self, "fitted", fitted)
+        object.__setattr__(self, "limits", joint_limits(self.model.joint_names, self.rom_deg))
         if (
             not (np.isfinite(self.theta_start) and np.isfinite(self.theta_end))
             or self.theta_start == self.theta_end
@@ -229,12 +243,27 @@ class FeasibleVhcProblem:
             raise ModelError(
                 f"feasible VHC: degree {self.degree} is below the fitted degree {self.fitted_degree}"
             )
+        if self.fitted.is_joint_generator:  # the generator's own range is the fitted one: no path changes it
+            own = [lim for lim in self.limits if lim.index == self.fitted.eliminated_index]
+            outside = rom_excesses(self.fitted, own, self.bounds, ROM_CHECK_TOL_DEG)
+            if outside:
+                raise ModelError(
+                    f"feasible VHC: {self._what()}: the generator's fitted range leaves its range of motion"
+                    f" ({outside[0].describe()}; {own[0].describe()}, control.feasible_rom_deg)"
+                )
         signs = (self.alpha_sign,) if self.alpha_sign is not None else (1, -1)
         attempts: list[Attempt] = solve_signs(self, [int(s) for s in signs])
         ok = [a for a in attempts if a.success]
         if not ok:
             tried = "; ".join(a.describe() for a in attempts)
-            raise ModelError(f"feasible VHC: {self._what()}: no path found ({tried})")
+            fitted_out = rom_excesses(self.fitted, self.limits, self.bounds, ROM_CHECK_TOL_DEG)
+            note = (
+                "; the fitted path itself leaves the range of motion: "
+                + ", ".join(e.describe() for e in fitted_out)
+                if fitted_out
+                else ""
+            )
+            raise ModelError(f"feasible VHC: {self._what()}: no path found ({tried}){note}")
         best = min(ok, key=lambda a: a.objective)
         return _result(self, best, attempts)
 
@@ -249,6 +278,7 @@ class FeasibleVhcProblem:
             f"{self.generator} from {self.theta_start:.4g} to {self.theta_end:.4g} rad {rest}{end}, passive"
             f" {self.model.passive_joint}, degree {self.result_degree}, |thetad| >= {self.min_rate_rad_s:.3g} rad/s"
             f" inside, |alpha| >= {self.alpha_margin:.3g} x {self.alpha_scale():.3g} kg m^2"
+            + (f", {len(self.limits)} joint limits" if self.limits else "")
         )
 
 
@@ -318,6 +348,11 @@ class FeasibleVhc:
             "min_rest_accel_rad_s2": p.min_rest_accel_rad_s2,
             "alpha_margin": p.alpha_margin,
             "alpha_sign": self.alpha_sign,
+            "rom_deg": {
+                lim.name: [round(lim.low_rad * DEG_PER_RAD, 9), round(lim.high_rad * DEG_PER_RAD, 9)]
+                for lim in p.limits
+            },
+            "posture_deg": posture_extremes_deg(self.vhc, p.bounds),
             "vhc_polynomials": self.polynomials,
             "rms_deviation_deg": self.rms_deviation_deg,
             "max_deviation_deg": self.max_deviation_deg,
@@ -392,6 +427,14 @@ def _result(problem: FeasibleVhcProblem, best: Attempt, attempts: list[Attempt])
     scale = problem.alpha_scale()
     points = singular_points(reduced, lo, hi)
     alpha_dense = np.array([reduced.alpha(float(t)) for t in dense]) * best.sign / scale
+    outside = rom_excesses(vhc, problem.limits, (lo, hi), ROM_CHECK_TOL_DEG)
+    if outside:
+        worst = max(outside, key=lambda e: e.excess_deg)
+        raise ModelError(
+            f"feasible VHC: {what}: ipopt converged ({best.status}, alpha {'>' if best.sign > 0 else '<'} 0) but"
+            f" the path leaves the range of motion between grid points: {worst.describe()}"
+            " (control.feasible_rom_deg); increase n_intervals"
+        )
     if points:
         where = ", ".join(f"{p.theta:.4g}" for p in points)
         raise ModelError(

@@ -14,6 +14,7 @@ import numpy as np
 from numpy.polynomial import legendre as leg
 
 from imupipe.constants import DEG_PER_RAD
+from imupipe.control.feasible_rom import JointLimit
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.reduced import VirtualConstraint
 from imupipe.dynamics.symbolic_rnea import passive_row_function
@@ -60,6 +61,8 @@ class FeasibleVhcProblem(Protocol):
     def duration_guess_s(self) -> float: ...
     @property
     def max_iter(self) -> int: ...
+    @property
+    def limits(self) -> tuple[JointLimit, ...]: ...
     def grid(self) -> np.ndarray: ...
     def fitted_legendre(self) -> np.ndarray: ...
     def deviation_map(self) -> np.ndarray: ...
@@ -161,6 +164,7 @@ class _Programme:
     dyn_nodes: Any
     dyn_mids: Any
     margin: Any
+    rom: Any
     objective: Any
     initial: tuple[tuple[Any, np.ndarray], ...]
     shape: tuple[int, int]
@@ -227,6 +231,15 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
     opti.subject_to(dyn_nodes == 0)
     opti.subject_to(dyn_mids == 0)
     opti.subject_to(margin >= 0)
+    # the range of motion at every node and midpoint (a joint generator's own range is the fitted one)
+    rom_rows = [
+        ca.vertcat(rows0[lim.index].T - lim.low_rad, lim.high_rad - rows0[lim.index].T)
+        for lim in problem.limits
+        if not (fitted.is_joint_generator and lim.index == elim)
+    ]
+    rom = ca.vertcat(*rom_rows) if rom_rows else ca.DM.zeros(1, 1)
+    if rom_rows:
+        opti.subject_to(rom >= 0)
     opti.subject_to(y[0] == y0)
     lo_node = 1
     hi_node = n_int if problem.end_at_rest else n_int + 1
@@ -283,6 +296,7 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
         dyn_nodes,
         dyn_mids,
         margin,
+        rom,
         objective,
         tuple(initial),
         (len(others), d + 1),
@@ -316,6 +330,7 @@ def _solve(problem: FeasibleVhcProblem, nlp: _Programme, sign: int, t0: float) -
             max(np.max(np.abs(val(nlp.dyn_nodes))), np.max(np.abs(val(nlp.dyn_mids))))
         ),
         "alpha margin": float(max(0.0, -np.min(val(nlp.margin)))),
+        "range of motion [deg]": float(DEG_PER_RAD * max(0.0, -np.min(val(nlp.rom)))),
     }
     yv = np.asarray(val(nlp.y), float).ravel()
     # Y = thetad^2 is a square: a value below zero by no more than the constraint tolerance is the round-off of

@@ -103,7 +103,7 @@ def test_the_fitted_plan_starts_where_the_user_says_or_at_the_start_of_the_fitte
     model = build_human4(1.80, 80.0)
     demo = VirtualConstraint.from_polynomials(model.joint_names, "knee", DEMO_POLYS)
     fitted = FittedConstraint(demo, DEMO_RANGE)
-    feasible = FeasibleSettings(None, False, 0.05, None, 0.25, None)  # not used by the fitted constraint
+    feasible = FeasibleSettings(None, False, 0.05, None, 0.25, None, {})  # not used by the fitted constraint
 
     def plan(start: OrbitStart):
         return plan_control("fitted", start, feasible, model, fitted, None, (), "sit_to_stand")  # type: ignore[arg-type]
