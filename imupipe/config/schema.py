@@ -369,6 +369,24 @@ class ControlConfig(_Section):
         examples=[{"ankle": [-50.0, 40.0], "knee": [-140.0, 5.0], "hip": [-30.0, 125.0]}],
     )
 
+    feasible_y_weight: float = Field(
+        default=1000.0,
+        gt=0,
+        description="[-] With Q empty, the LQR weight on every y (the other joints' offsets from the path) of the"
+        " feasible motion's transverse state [I, y, yd] (I weighs 1): the slow feasible motion's authority over I"
+        " is small, so the offsets that lean the body over the passive joint are held stiffly; measured on the"
+        " issue-12 trials (benchmarks/CLOSED_LOOP_START.md): 1000 with feasible_yd_weight 30 converges from"
+        " +0.02 rad on every joint at <= 302 N m, identity weights do not on two of three. Q given: unused.",
+        examples=[1000.0],
+    )
+    feasible_yd_weight: float = Field(
+        default=30.0,
+        gt=0,
+        description="[-] With Q empty, the LQR weight on every yd (the offsets' rates) of the feasible motion (see"
+        " feasible_y_weight). Q given: unused.",
+        examples=[30.0],
+    )
+
     @model_validator(mode="after")
     def _rom_pairs(self) -> ControlConfig:
         for joint, (low, high) in self.feasible_rom_deg.items():

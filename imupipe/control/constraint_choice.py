@@ -38,6 +38,8 @@ class FeasibleSettings:
         max_rate_rad_s: Maximum ``|thetad|`` [rad/s]; None: the recorded peak rate of the generator.
         rom_deg: ``{joint: (lowest, highest)}`` [deg], the joints' range of motion
             (:mod:`imupipe.control.feasible_rom`); ``{}``: none.
+        y_weight, yd_weight: With ``control.Q`` empty, the LQR weights on every ``y`` and every ``yd`` of the
+            feasible motion's transverse state ``[I, y, yd]`` (``I`` weighs 1) [-] (:func:`feasible_q_weights`).
     """
 
     degree: int | None
@@ -47,6 +49,8 @@ class FeasibleSettings:
     min_rate_fraction: float
     max_rate_rad_s: float | None
     rom_deg: Mapping[str, Sequence[float]]
+    y_weight: float
+    yd_weight: float
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,8 @@ class ControlPlan:
         stop_at_rest: End the orbit at its first rest point.
         theta0_given: Whether the start was set by the user (the fitted constraint with ``theta0_rad``).
         feasible_block: ``control.json`` ``feasible_constraint`` (None with the fitted constraint).
+        q_weights: The diagonal of the LQR's ``Q`` on ``[I, y, yd]`` (empty: the identity).
+        q_source: Where ``q_weights`` come from (``control.json`` ``Q_source``).
     """
 
     constraint: str
@@ -88,6 +94,8 @@ class ControlPlan:
     stop_at_rest: bool
     theta0_given: bool
     feasible_block: dict[str, Any] | None = None
+    q_weights: tuple[float, ...] = ()
+    q_source: str = "control.Q"
 
 
 def choose_constraint(
@@ -203,8 +211,9 @@ def plan_control(
     angles: AnglesResult,
     phases: Sequence[PhaseLike],
     kind: str,
+    q_weights: Sequence[float] = (),
 ) -> ControlPlan:
-    """The constraint to drive (:func:`choose_constraint`) and the motion along it.
+    """The constraint to drive (:func:`choose_constraint`), the motion along it and the LQR's ``Q`` weights.
 
     Args:
         setting: ``control.constraint``.
@@ -215,6 +224,8 @@ def plan_control(
         angles: The recorded angles the model is driven with.
         phases: The motion stage's generator phases.
         kind: The phase kind the controller drives.
+        q_weights: ``control.Q`` (the diagonal on ``[I, y, yd]``); empty: the identity, or on the feasible
+            motion :func:`feasible_q_weights`.
 
     Returns:
         The plan: with the feasible constraint its polynomials and the motion its problem found (start rate,
@@ -235,6 +246,7 @@ def plan_control(
             p.end_at_rest,
             theta0_given=False,
             feasible_block=block,
+            **_weights(q_weights, feasible_q_weights(feasible, model.n)),
         )
     theta0 = start.theta0_rad if start.theta0_rad is not None else float(theta_range[0])
     return ControlPlan(
@@ -246,7 +258,35 @@ def plan_control(
         None,
         start.stop_at_rest,
         theta0_given=start.theta0_rad is not None and constraint == "fitted",
+        **_weights(q_weights, None),
     )
+
+
+def feasible_q_weights(settings: FeasibleSettings, n_joints: int) -> tuple[float, ...]:
+    """The diagonal of ``Q`` on the feasible motion's ``[I, y (n-1), yd (n-1)]`` when ``control.Q`` is empty:
+    ``(1, y_weight..., yd_weight...)``.
+
+    The feasible motion from rest crawls with ``|alpha|`` on its margin, so the design's authority over ``I``
+    (eq. 4.62-4.64, ``~2 thetad* / alpha``) is small: a start offset that leans the body over the passive joint
+    runs it ahead. Holding ``y`` (the other joints' offsets from the path, which place the centre of mass over the
+    passive joint) stiffly takes that out: on the issue-12 trials (``benchmarks/CLOSED_LOOP_START.md``) ``y``
+    1000 / ``yd`` 30 converges from +0.02 rad on every joint (also from +0.03, +0.01, -0.02 and the exact start)
+    with at most 302 N m, ``y`` never beyond its start value, the rate never above the motion's own peak;
+    with ``Q = I`` two of the three do not converge.
+    """
+    m = n_joints - 1
+    return (1.0, *([float(settings.y_weight)] * m), *([float(settings.yd_weight)] * m))
+
+
+def _weights(given: Sequence[float], feasible: tuple[float, ...] | None) -> dict[str, Any]:
+    if len(given):
+        return {"q_weights": tuple(float(v) for v in given), "q_source": "control.Q"}
+    if feasible is not None:
+        return {
+            "q_weights": feasible,
+            "q_source": "control.feasible_y_weight and feasible_yd_weight (control.Q empty, the feasible motion)",
+        }
+    return {"q_weights": (), "q_source": "identity (control.Q empty)"}
 
 
 def _trimmed(coefficients: Sequence[float]) -> list[float]:

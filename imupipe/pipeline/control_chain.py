@@ -136,7 +136,7 @@ def recorded_control(
     fitted = joint_constraint(vhc_result, model.joint_names, c.phase, held)
     start = select_params(c, OrbitStart)
     feasible = select_params(c, FeasibleSettings, "feasible_")
-    plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase)
+    plan = plan_control(c.constraint, start, feasible, model, fitted, angles, phases, c.phase, c.Q)
     vhc = fitted.constraint
     art = synthesise(
         model,
@@ -146,7 +146,7 @@ def recorded_control(
         thetadot0=plan.thetadot0_rad_s,
         theta_end=plan.theta_end_rad,
         stop_at_rest=plan.stop_at_rest,
-        q_weights=c.Q,
+        q_weights=list(plan.q_weights),
         r_weights=c.R,
         torque_limit_nm=c.torque_limit_nm,
         table_points=c.n_grid,
@@ -157,7 +157,7 @@ def recorded_control(
     doc["phase"] = c.phase
     if held:
         doc["held_joints"] = held_joints_json(held)
-    doc.update(constraint=plan.constraint, constraint_reason=plan.reason)
+    doc.update(constraint=plan.constraint, constraint_reason=plan.reason, Q_source=plan.q_source)
     if plan.feasible_block is not None:
         doc["feasible_constraint"] = plan.feasible_block
     on_feasible = plan.constraint == "feasible"

@@ -32,6 +32,7 @@ from imupipe.dynamics.model import PlanarModel
 from imupipe.errors import ConfigError, ImupipeError, SimulationError
 
 from .capacity import within_capacity
+from .start import start_departure
 
 #: A finite motion has arrived when its projection is within this fraction of the duration from the end.
 _ARRIVAL_RTOL = 1e-9
@@ -103,6 +104,9 @@ class ClosedLoopResult:
             stabilisation does not correct the time along the motion, so a perturbed start arrives early or
             late, and past its end the state keeps moving (the end is not an equilibrium): the arrival (first
             sample whose projection reaches the end) is reported beside the final sample.
+        start: The start state against the motion's start (:func:`imupipe.simulation.start.start_departure`:
+            the unplanned theta acceleration, centre-of-mass shift, passive-joint gravity torque); None: not
+            computed.
     """
 
     t_s: np.ndarray
@@ -116,6 +120,7 @@ class ClosedLoopResult:
     actuated_joints: tuple[str, ...]
     capacity_nm: dict[str, float]
     finite: bool = False
+    start: dict[str, float] | None = None
 
     def _per_period(self, values: np.ndarray) -> np.ndarray:
         periods = max(int(round(self.t_s[-1] / self.period_s)), 1)  # a finite motion may arrive early
@@ -156,6 +161,7 @@ class ClosedLoopResult:
             "capacity_nm": {j: (c if np.isfinite(c) else None) for j, c in self.capacity_nm.items()},
             "within_capacity": within_capacity(peak, self.capacity_nm),
             **(self._arrival() if self.finite else {}),
+            **({"start": dict(self.start)} if self.start is not None else {}),
         }
 
     def _arrival(self) -> dict[str, object]:
@@ -343,6 +349,7 @@ def simulate_closed_loop(
     rng = np.random.default_rng(opts.seed)
     polygon = _OrbitPolygon(controller, opts.distance_points)
     x = initial_state(controller, None if opts.initial_offset is None else np.asarray(opts.initial_offset))
+    start = start_departure(controller, model, x)
 
     def f(state: np.ndarray, force: np.ndarray) -> np.ndarray:
         return np.concatenate([state[n:], model.forward_dynamics(state[:n], state[n:], force)])
@@ -384,6 +391,7 @@ def simulate_closed_loop(
             actuated_joints=controller.actuated_joints,
             capacity_nm=caps,
             finite=controller.kind != "periodic",
+            start=start,
         )
 
     tau_prev: float | None = None
@@ -472,4 +480,5 @@ def simulate_closed_loop(
         actuated_joints=controller.actuated_joints,
         capacity_nm=caps,
         finite=controller.kind != "periodic",
+        start=start,
     )

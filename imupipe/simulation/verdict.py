@@ -53,7 +53,7 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
             }
         ok = x1 < x0
         what = "converges" if ok else "does not converge within the motion"
-        tail = "" if ok else _advice(x0, delay, float(doc.get("period_s", 0.0)))
+        tail = "" if ok else _advice(x0, delay, float(doc.get("period_s", 0.0)), doc.get("start"))
         return {
             "converging": ok,
             "verdict": f"the finite motion{start} {what}: |x_perp| {x0:.3g} at the start, {x1:.3g} at the"
@@ -72,34 +72,64 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
     return {"converging": None, "verdict": "one period simulated: no trend to judge"}
 
 
-def _advice(x0: float, delay_s: float, period_s: float) -> str:
+def _advice(x0: float, delay_s: float, period_s: float, start: Mapping[str, float] | None = None) -> str:
     """The likely cause of a finite motion that does not converge, as the verdict's tail (seed 004 §4.6).
 
     Args:
         x0: ``|x_perp|`` at the start [-].
         delay_s: The arrival's shift [s] (< 0: early).
         period_s: The motion's duration [s] (0: unknown).
+        start: ``simulation.json`` ``start`` (:func:`imupipe.simulation.start.start_departure`); None: unknown.
 
     Returns:
         ``": ..."``: with a start below :data:`HOLD_FLOOR` the hold of the sampled loop; with an arrival earlier
-        than :data:`EARLY_FRACTION` of the duration the offset's energy, which the controller cannot take out
-        along this motion (stiffer weights trade it for a large transient and torque); otherwise the start
-        outside the region of the linear design.
+        than :data:`EARLY_FRACTION` of the duration the offset's unplanned push along the motion (with its
+        numbers from ``start``: the centre of mass's shift, the passive joint's gravity torque, theta's
+        acceleration against the motion's), which the controller's authority over the timing cannot take out;
+        otherwise the start outside the region of the linear design.
     """
     if x0 < HOLD_FLOOR:
         return (
             f": a start this close to the motion (|x_perp| {x0:.3g}) may be within what a sampled loop's"
-            " zero-order hold alone leaves at the arrival (a higher simulation.control_rate_hz, or the"
-            " hold compensation of a control spec, lowers it)"
+            " zero-order hold alone leaves at the arrival (a higher simulation.control_rate_hz, or"
+            " simulation.hold_compensation, lowers it)"
         )
     if period_s > 0 and delay_s < -EARLY_FRACTION * period_s:
         return (
-            ": the offset runs the body ahead through the motion and the controller has too little authority"
-            " over its timing (the energy coordinate I) to take that out: the start lies outside the region"
-            " where the linear design holds for this motion (a smaller simulation.perturbation_rad; stiffer"
-            " control.Q weights on y trade the early arrival for a large transient and torque)"
+            ": the offset runs the body ahead through the motion"
+            + _push(start)
+            + (
+                " and the controller has too little authority over its timing (the energy coordinate I, eq."
+                " 4.62-4.64, scales with the motion's rate over alpha) to take that out along this slow motion:"
+                " the start lies outside the region where the linear design holds; on the issue-12 trials the"
+                " feasible motions that do take +0.02 rad out need 400-820 N m at the knee"
+                " (benchmarks/CLOSED_LOOP_START.md)"
+            )
         )
     return (
         ": the start lies outside the region where the linear design holds (a smaller"
         " simulation.perturbation_rad, or other control.Q / control.R weights)"
     )
+
+
+def _push(start: Mapping[str, float] | None) -> str:
+    """``" (...)"``: the start's unplanned push in numbers, or ``""`` without them."""
+    if not start or "theta_accel_rad_s2" not in start:
+        return ""
+    parts = []
+    if "com_shift_m" in start:
+        parts.append(
+            f"it moves the centre of mass {100 * abs(start['com_shift_m']):.2g} cm"
+            f" {'forward' if start['com_shift_m'] > 0 else 'back'}"
+        )
+    if "passive_gravity_torque_change_nm" in start:
+        parts.append(
+            f"leaves the passive joint {abs(start['passive_gravity_torque_change_nm']):.3g} N m of gravity torque"
+            " the motion does not plan for"
+        )
+    parts.append(
+        f"theta starts at {start['theta_accel_rad_s2']:.3g} rad/s^2 against the motion's"
+        f" {start['planned_theta_accel_rad_s2']:.3g}"
+        + (f" (alpha {start['alpha_kg_m2']:.3g} kg m^2)" if "alpha_kg_m2" in start else "")
+    )
+    return " (" + ", ".join(parts) + ")"

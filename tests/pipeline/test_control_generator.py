@@ -103,7 +103,9 @@ def test_the_fitted_plan_starts_where_the_user_says_or_at_the_start_of_the_fitte
     model = build_human4(1.80, 80.0)
     demo = VirtualConstraint.from_polynomials(model.joint_names, "knee", DEMO_POLYS)
     fitted = FittedConstraint(demo, DEMO_RANGE)
-    feasible = FeasibleSettings(None, False, 0.05, None, 0.25, None, {})  # not used by the fitted constraint
+    feasible = FeasibleSettings(
+        None, False, 0.05, None, 0.25, None, {}, 1e3, 30.0
+    )  # not used by the fitted constraint
 
     def plan(start: OrbitStart):
         return plan_control("fitted", start, feasible, model, fitted, None, (), "sit_to_stand")  # type: ignore[arg-type]
@@ -113,5 +115,19 @@ def test_the_fitted_plan_starts_where_the_user_says_or_at_the_start_of_the_fitte
     assert default.theta0_rad == DEMO_RANGE[0] and not default.theta0_given
     assert (default.thetadot0_rad_s, default.theta_end_rad, default.stop_at_rest) == (0.3, None, True)
     assert default.polynomials == demo.polynomials() and default.feasible_block is None
+    # the LQR weights: control.Q empty is the identity on the fitted constraint (the feasible defaults are not)
+    assert default.q_weights == () and default.q_source == "identity (control.Q empty)"
+    weighted = plan_control(
+        "fitted",
+        OrbitStart(None, 0.3, True),
+        feasible,
+        model,
+        fitted,
+        None,
+        (),
+        "sit_to_stand",
+        [2.0] * 7,  # type: ignore[arg-type]
+    )
+    assert weighted.q_weights == (2.0,) * 7 and weighted.q_source == "control.Q"
     given = plan(OrbitStart(-0.4, 0.0, False))
     assert given.theta0_rad == -0.4 and given.theta0_given and not given.stop_at_rest
