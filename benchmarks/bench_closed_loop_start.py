@@ -9,7 +9,12 @@ the arrival, its largest value, the arrival's shift [s] and the peak torque [N m
 * the motion: generator weights, duration, ``thetadd0 = -gamma/alpha`` at the rest start, the slowest rate
   ``thetad*`` over the middle of the motion (the design's authority over ``I`` scales with it: eq. 4.62-4.64,
   ``2 thetad* / alpha``), whether the hip rises from the first samples (a seat would bear nothing);
-* today's loop from ``simulation.perturbation_rad`` 0.02, 0.01, 0.005 and 0 (the sampled-mode floor at arrival);
+* (c) the start: the motion's start posture and centre of mass, what +0.02 on every joint does before the
+  controller acts (:func:`imupipe.simulation.start.start_departure`: the centre of mass's shift, the unplanned
+  gravity torque about the passive joint, theta's acceleration), the same for a start that keeps the centre of
+  mass (every actuated joint +0.02, the passive joint solved for it: :func:`com_kept_offset`) and its loop;
+* today's loop from ``simulation.perturbation_rad`` 0.02, 0.01, 0.005 and 0 (the sampled-mode floor at arrival),
+  and from +0.02 with ``Q = I`` (the weights before the feasible motion's y weights);
 * every joint -0.02 (behind the motion), and an offset along the path only (``theta`` +0.04, ``y = 0``);
 * remedy (1a): the finite-horizon problem started at seat-off of the nominal motion (hip +0.02 m);
 * remedy (1b): a plant whose seat supplies the passive joint's torque so that ``theta`` follows the path's reduced
@@ -23,7 +28,8 @@ the arrival, its largest value, the arrival's shift [s] and the peak torque [N m
 * ``--design``: the feasible motion's design re-solved from the run's own problem (``control.json``
   ``feasible_constraint``, the model of ``.cache/model.pkl``) with one option changed - a higher rate floor
   (``feasible_min_rate_fraction``), a larger start acceleration (``min_rest_accel_rad_s2``), a larger
-  ``alpha_margin``, the other sign of alpha - its controller synthesised as the run's (same Q, R, grid) and
+  ``alpha_margin``, the other sign of alpha, no range of motion - its controller synthesised as the run's
+  (same Q, R, grid) and
   its closed loop from +0.02: besides the loop's figures, the motion's duration, the largest joint RMS
   deviation from the fitted path, ``|alpha|`` at its smallest (relative to its scale) and the posture's
   extremes (largest hip flexion, largest knee angle: > 0 is hyperextension) [deg].
@@ -46,6 +52,7 @@ from typing import Any
 import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.interpolate import interp1d
+from scipy.optimize import brentq
 
 from imupipe.balance.seat import joint_height_m
 from imupipe.constants import DEG_PER_RAD
@@ -56,7 +63,8 @@ from imupipe.dynamics.orbit import Orbit, integrate_orbit
 from imupipe.dynamics.transverse import transverse_linearisation
 from imupipe.errors import ImupipeError
 from imupipe.pipeline.control_chain import synthesise
-from imupipe.simulation.closed_loop import SimulationOptions, simulate_closed_loop
+from imupipe.simulation.closed_loop import SimulationOptions, initial_state, simulate_closed_loop
+from imupipe.simulation.start import start_departure
 
 SEAT_CLEARANCE_M = 0.02  # motion.seat_clearance_m's default
 
@@ -183,8 +191,11 @@ def report(run_dir: Path) -> None:
         opts = SimulationOptions(mode=mode, periods=1, initial_offset=tuple(offset) + (0.0,) * n)
         return simulate_closed_loop(ctl, opts, plant=plant)
 
+    start_rows(c)
     for pr in (0.02, 0.01, 0.005, 0.0):
         _row(f"today, every joint +{pr}", lambda pr=pr: sim(np.full(n, pr)))
+    identity = _resynthesise(c, orbit, np.ones(2 * n - 1))
+    _row("Q = I (before c12b), every joint +0.02", lambda: sim(np.full(n, 0.02), ctl=identity))
     _row("today, every joint -0.02", lambda: sim(np.full(n, -0.02)))
     direction = float(np.sign(orbit.theta[-1] - orbit.theta0))
     along = s.vhc.phi(orbit.theta0 + 0.04 * direction) - s.vhc.phi(orbit.theta0)
@@ -224,6 +235,59 @@ def report(run_dir: Path) -> None:
         )
 
 
+def com_kept_offset(c: TransverseController, offset_rad: float) -> np.ndarray:
+    """Every actuated joint + ``offset_rad``, the passive joint offset so that the centre of mass's horizontal
+    position stays the motion start's: a start the body balances as the motion's own (no unplanned gravity
+    torque about the passive joint)."""
+    model, orbit = c.system.model, c.system.orbit
+    q0, _ = orbit.reduced.full_state(orbit.theta0, orbit.thetadot0)
+    p, x0 = model.passive_index, float(model.com_in_world_m(q0)[0])
+
+    def shift(a: float) -> float:
+        d = np.full(model.n, offset_rad)
+        d[p] = a
+        return float(model.com_in_world_m(q0 + d)[0]) - x0
+
+    d = np.full(model.n, offset_rad)
+    d[p] = brentq(shift, -0.5, 0.5)
+    return d
+
+
+def start_rows(c: TransverseController) -> None:
+    """(c): what the start offset does before the controller acts (:func:`imupipe.simulation.start.start_departure`)
+    for +0.02 on every joint and for the centre-of-mass-kept offset of the same size, and the latter's loop."""
+    model, n = c.system.model, c.system.model.n
+    q0, _ = c.system.orbit.reduced.full_state(c.system.orbit.theta0, c.system.orbit.thetadot0)
+    print(
+        f"  motion start: q {np.round(DEG_PER_RAD * q0, 1).tolist()} deg, centre of mass"
+        f" {model.com_in_world_m(q0)[0]:+.4f} m ahead of the ankle, passive gravity torque"
+        f" {model.G(q0)[model.passive_index]:+.1f} N m"
+    )
+    for label, dq in (
+        ("every joint +0.02", np.full(n, 0.02)),
+        ("centre of mass kept", com_kept_offset(c, 0.02)),
+    ):
+        x0 = initial_state(c, np.concatenate([dq, np.zeros(n)]))
+        d = start_departure(c, model, x0)
+        xp = c.transverse_state(x0[:n], x0[n:])[1]
+        print(
+            f"  start {label} (dq {np.round(dq, 4).tolist()}): |x_perp| {np.linalg.norm(xp):.3f}, y"
+            f" {np.round(xp[1:n], 3).tolist()}, centre of mass moved {100 * d['com_shift_m']:+.2f} cm, unplanned passive"
+            f" gravity torque {d['passive_gravity_torque_change_nm']:+.1f} N m, thetadd {d['theta_accel_rad_s2']:.2f}"
+            f" rad/s^2 (motion {d['planned_theta_accel_rad_s2']:.2f})",
+            flush=True,
+        )
+    kept = com_kept_offset(c, 0.02)
+    for hold in (False, True):
+        opts = SimulationOptions(
+            mode="sampled", periods=10, initial_offset=tuple(kept) + (0.0,) * n, hold_compensation=hold
+        )
+        _row(
+            f"centre of mass kept, +0.02{' (hold compensation)' if hold else ''}",
+            lambda opts=opts: simulate_closed_loop(c, opts),
+        )
+
+
 #: The design variants of ``--design``: a label and the :class:`FeasibleVhcProblem` options changed
 #: (``min_rate_fraction``: the rate floor as a fraction of the recorded mean rate, as the config key).
 DESIGNS: tuple[tuple[str, dict[str, Any]], ...] = (
@@ -235,6 +299,8 @@ DESIGNS: tuple[tuple[str, dict[str, Any]], ...] = (
     ("start acceleration >= 3 rad/s^2, 120 intervals", {"min_rest_accel_rad_s2": 3.0, "n_intervals": 120}),
     ("alpha margin 0.1", {"alpha_margin": 0.1}),
     ("alpha < 0 (the other sign)", {"alpha_sign": -1}),
+    ("no range of motion (as before c12b; the run's Q)", {"rom_deg": {}}),
+    ("alpha < 0, no range of motion (as before c12b)", {"alpha_sign": -1, "rom_deg": {}}),
 )
 
 
@@ -297,10 +363,11 @@ def design_row(run_dir: Path, label: str, changes: dict[str, Any], offset_rad: f
     q = np.array([r.vhc.phi(float(t)) for t in np.linspace(*problem.bounds, 201)])
     hip = float(DEG_PER_RAD * q[:, names.index("hip")].max()) if "hip" in names else float("nan")
     knee = float(DEG_PER_RAD * q[:, names.index("knee")].max()) if "knee" in names else float("nan")
+    ankle = float(DEG_PER_RAD * q[:, names.index("ankle")].max()) if "ankle" in names else float("nan")
     print(
         f"  design {label}: T {r.duration_s:.2f} s, alpha {'>' if r.alpha_sign > 0 else '<'} 0 (|alpha| >="
         f" {r.alpha_min_rel:.3f} x scale), worst joint RMS {max(r.rms_deviation_deg.values()):.1f} deg, hip"
-        f" up to {hip:.0f} deg, knee up to {knee:+.0f} deg",
+        f" up to {hip:.0f} deg, knee up to {knee:+.0f} deg, ankle up to {ankle:.0f} deg",
         flush=True,
     )
     n = problem.model.n

@@ -98,13 +98,13 @@ def _advice(x0: float, delay_s: float, period_s: float, start: Mapping[str, floa
         return (
             ": the offset runs the body ahead through the motion"
             + _push(start)
-            + (
-                " and the controller has too little authority over its timing (the energy coordinate I, eq."
-                " 4.62-4.64, scales with the motion's rate over alpha) to take that out along this slow motion:"
-                " the start lies outside the region where the linear design holds; on the issue-12 trials the"
-                " feasible motions that do take +0.02 rad out need 400-820 N m at the knee"
-                " (benchmarks/CLOSED_LOOP_START.md)"
-            )
+            + " and the controller has too little authority over its timing (the energy coordinate I, eq."
+            " 4.62-4.64, scales with the motion's rate over alpha) to take that out along this slow motion:"
+            " the start lies outside the region where the linear design holds for these weights; holding the"
+            " lean instead (y, the offsets that place the centre of mass over the passive joint: the feasible"
+            " motion's default control.feasible_y_weight with control.Q empty) took +0.02 rad out at <= 302 N m"
+            " on the issue-12 trials, every faster feasible motion measured needed 400-820 N m at the knee"
+            " (benchmarks/CLOSED_LOOP_START.md)"
         )
     return (
         ": the start lies outside the region where the linear design holds (a smaller"

@@ -63,7 +63,7 @@ def test_an_offset_start_reads_as_the_simulator_moves_it(controller):
     assert r.to_json()["start"] == pytest.approx(s)
 
 
-def test_the_verdict_of_an_early_arrival_names_the_push_and_the_torque_not_other_weights():
+def test_the_verdict_of_an_early_arrival_names_the_push_and_what_holds_it():
     doc = {
         "status": "completed",
         "arrived": True,
@@ -87,9 +87,9 @@ def test_the_verdict_of_an_early_arrival_names_the_push_and_the_torque_not_other
         "13.4 N m of gravity torque the motion does not plan for",
         "theta starts at 4.97 rad/s^2 against the motion's 1",
         "too little authority over its timing",
-        "400-820 N m at the knee",
+        "took +0.02 rad out at <= 302 N m",
     ):
         assert words in v, words
-    assert "control.Q" not in v and "control.R" not in v
+    assert "other control.Q" not in v and "control.R" not in v
     del doc["start"]  # without the figures: the cause alone
     assert "too little authority" in closed_loop_verdict(doc, 0.02)["verdict"]
