@@ -101,10 +101,9 @@ def _advice(x0: float, delay_s: float, period_s: float, start: Mapping[str, floa
             + " and the controller has too little authority over its timing (the energy coordinate I, eq."
             " 4.62-4.64, scales with the motion's rate over alpha) to take that out along this slow motion:"
             " the start lies outside the region where the linear design holds for these weights; holding the"
-            " lean instead (y, the offsets that place the centre of mass over the passive joint: the feasible"
-            " motion's default control.feasible_y_weight with control.Q empty) took +0.02 rad out at <= 302 N m"
-            " on the issue-12 trials, every faster feasible motion measured needed 400-820 N m at the knee"
-            " (benchmarks/CLOSED_LOOP_START.md)"
+            " lean instead (stiffer weights on y, the offsets that place the centre of mass over the passive"
+            " joint: control.feasible_y_weight / feasible_yd_weight with control.Q empty, or the y entries of"
+            " control.Q) or a smaller simulation.perturbation_rad may bring it back"
         )
     return (
         ": the start lies outside the region where the linear design holds (a smaller"

@@ -87,7 +87,7 @@ def test_the_verdict_of_an_early_arrival_names_the_push_and_what_holds_it():
         "13.4 N m of gravity torque the motion does not plan for",
         "theta starts at 4.97 rad/s^2 against the motion's 1",
         "too little authority over its timing",
-        "took +0.02 rad out at <= 302 N m",
+        "control.feasible_y_weight / feasible_yd_weight with control.Q empty",
     ):
         assert words in v, words
     assert "other control.Q" not in v and "control.R" not in v
