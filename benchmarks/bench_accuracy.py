@@ -262,8 +262,11 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         return out
     vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice, q_std={k: angles.q_std[k] for k in avail})
     out["generator"] = choice.name
-    # sit-downs that overshoot, used up to the generator's turn (imupipe.motion.trim): (phases cut, phases)
-    out["generator_trimmed"] = [sum(tr is not None for tr in choice.phase_trims()), len(choice.phases)]
+    # sit-downs that overshoot, used up to the generator's turn (imupipe.motion.trim), and rises used from the
+    # generator's onset after a seated lean (imupipe.motion.lead): (phases cut, phases) each
+    parts = [g.trimmed.part if g.trimmed is not None else "" for g in choice.phases]
+    out["generator_trimmed"] = [parts.count("tail"), len(choice.phases)]
+    out["generator_lead_trimmed"] = [parts.count("lead"), len(choice.phases)]
     per_phase: list[dict[str, float]] = []
     pooled_err: list[dict[str, float]] = []
     angle_err: list[dict[str, float]] = []
@@ -274,10 +277,13 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
         sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
-        if (
-            gen.trimmed is not None
-        ):  # the constraint describes the sit-down up to the generator's turn, not the
-            sel &= t < gen.trimmed.start_s  # settling back after it (a reversal no q = Phi(theta) can follow)
+        # the constraint describes the sit-down up to the generator's turn, not the settling back after it (a
+        # reversal no q = Phi(theta) can follow), and the rise from the generator's onset, not the seated lean
+        # before it (the body moving at a constant theta): scored on the same footing as it is fitted
+        if gen.trimmed is not None and gen.trimmed.part == "lead":
+            sel &= t > gen.trimmed.end_s
+        elif gen.trimmed is not None:
+            sel &= t < gen.trimmed.start_s
         # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
         theta_true = (truth_q[choice.name] if choice.name in truth_q
                       else sum(w * truth_q[j] for j, w in choice.weights.items()))[sel]  # fmt: skip

@@ -35,6 +35,7 @@ from numpy.polynomial import legendre as leg
 from imupipe.conventions import JOINTS, joint_weights
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.combination import most_monotone_combination
+from imupipe.motion.lead import leading_stall
 from imupipe.motion.monotone import MonotoneTheta, PhaseLike, ReversalSpan, monotone_theta, reversal_spans
 from imupipe.motion.trim import Trim, trailing_turn
 
@@ -245,11 +246,10 @@ def choose_generator(
         name = min(good, key=lambda n: (resid[n], -min(sc[n].snr for sc in per_phase)))
     else:
         name, resid = good[0], {}
-    out = []
-    for ph, sc, tr, end in zip(phases, per_phase, trims, ends[name], strict=True):
-        sl = slice(ph.start_index, end + 1)
-        mono = _monotone_with_nan(qa[name][sl], sd[name][sl], sc[name].increasing, p)
-        out.append(PhaseGenerator(ph.kind, ph.start_index, end, sc, mono, tr.get(name)))
+    out = [
+        _phase_generator(name, t, qa_all, q_std, ph, sc, end, tr.get(name), p)
+        for ph, sc, tr, end in zip(phases, per_phase, trims, ends[name], strict=True)
+    ]
     return GeneratorChoice(
         name, tuple(out), {n: float(r) for n, r in resid.items()}, coordinate_weights(name)
     )
@@ -320,12 +320,40 @@ def _combination_choice(
             + text.replace("no coordinate is monotonic enough to be the motion generator: ", "")
             + f" (the most monotone combination of the joints, {formula})"
         )
-    out = []
-    for ph, sc in zip(phases, per_phase, strict=True):
-        sl = slice(ph.start_index, ph.end_index + 1)
-        mono = _monotone_with_nan(theta[sl], sd[sl], sc[COMBINATION].increasing, p)
-        out.append(PhaseGenerator(ph.kind, ph.start_index, ph.end_index, sc, mono))
+    with_theta = {**{n: np.asarray(v, dtype=float) for n, v in q.items()}, COMBINATION: theta}
+    std = {**q_std, COMBINATION: sd}
+    out = [
+        _phase_generator(COMBINATION, t, with_theta, std, ph, sc, ph.end_index, None, p)
+        for ph, sc in zip(phases, per_phase, strict=True)
+    ]
     return GeneratorChoice(COMBINATION, tuple(out), {}, dict(comb.weights))
+
+
+def _phase_generator(
+    name: str,
+    t: np.ndarray,
+    q: Mapping[str, np.ndarray],
+    q_std: Mapping[str, np.ndarray],
+    ph: PhaseLike,
+    scores: dict[str, CandidateScore],
+    end: int,
+    tail: Trim | None,
+    p: GeneratorParams,
+) -> PhaseGenerator:
+    """The generator ``name`` (``q[name]``) over phase ``ph`` up to sample ``end`` (its core's, after a tail
+    ``tail``), from the rise's onset when it has a seated lead (:func:`imupipe.motion.lead.leading_stall`),
+    made monotone."""
+    increasing = scores[name].increasing
+    lead = None
+    if tail is None:
+        lead = leading_stall(
+            name, t, q, q_std, ph, increasing=increasing, k=p.reversal_k, default_std_rad=p.default_std_rad
+        )
+    start = lead.end_index if lead is not None else ph.start_index
+    sd = np.asarray(q_std[name], dtype=float) if name in q_std else np.full(t.size, p.default_std_rad)
+    sl = slice(start, end + 1)
+    mono = _monotone_with_nan(np.asarray(q[name], dtype=float)[sl], sd[sl], increasing, p)
+    return PhaseGenerator(ph.kind, start, end, scores, mono, tail if tail is not None else lead)
 
 
 def combination_formula(weights: Mapping[str, float]) -> str:

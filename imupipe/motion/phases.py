@@ -69,6 +69,13 @@ class Phase:
         value = self.extra.get("seat_on_s") if self.kind == "stand_to_sit" else None
         return float(value) if value is not None and np.isfinite(value) else None
 
+    @property
+    def seat_off_s(self) -> float | None:
+        """A rise's seat-off [s] (before it, a generator that has not started to move while the body leans may
+        be trimmed: :mod:`imupipe.motion.lead`); None for any other phase or when seat-off was not found."""
+        value = self.extra.get("seat_off_s") if self.kind == "sit_to_stand" else None
+        return float(value) if value is not None and np.isfinite(value) else None
+
     def to_json(self) -> dict[str, Any]:
         """The phase as in ``phases.json`` (indices, times [s], events)."""
         return {

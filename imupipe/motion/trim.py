@@ -38,7 +38,14 @@ class Trim:
         start_s, end_s: Their times [s].
         size_rad: The reversal after the turn: the largest drawdown from theta at the turn [rad].
         noise_rad: 1-sigma of that difference [rad] (the reversal is motion when ``size_rad >= k noise_rad``).
-        landing_s: The phase's landing (seat-on) [s]; the turn is at or after it.
+        landing_s: The phase's landing (seat-on) [s]; the turn is at or after it (NaN for a lead).
+        part: ``"tail"`` (the settling after the generator's turn, this module) or ``"lead"`` (a rise's seated
+            lean before the generator starts to move, :mod:`imupipe.motion.lead`: then ``start_index`` is the
+            phase's first sample, ``end_index`` the onset, kept in the core, and ``size_rad`` the generator's
+            change over the lead, within the noise).
+        seat_off_s: A lead's rise seat-off [s] (the onset is at or before it); NaN for a tail.
+        moved_coordinate, moved_rad: A lead's coordinate that moved most while the generator did not (relative
+            to its noise) and by how much [rad]; empty and 0 for a tail.
     """
 
     coordinate: str
@@ -49,18 +56,31 @@ class Trim:
     size_rad: float
     noise_rad: float
     landing_s: float
+    part: str = "tail"
+    seat_off_s: float = math.nan
+    moved_coordinate: str = ""
+    moved_rad: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
-        """The trimmed interval as in ``generator.json`` / ``phases.json`` (times [s], size [rad])."""
-        return {
+        """The trimmed interval as in ``generator.json`` / ``phases.json`` (times [s], sizes [rad]): a tail with
+        its ``landing_s``, a lead with its ``seat_off_s``, ``moved_coordinate`` and ``moved_rad``."""
+        out: dict[str, Any] = {
+            "part": self.part,
             "coordinate": self.coordinate,
             "start_s": self.start_s,
             "end_s": self.end_s,
             "duration_s": self.end_s - self.start_s,
             "size_rad": self.size_rad,
             "noise_rad": self.noise_rad,
-            "landing_s": self.landing_s,
         }
+        if self.part == "lead":
+            return {
+                **out,
+                "seat_off_s": self.seat_off_s,
+                "moved_coordinate": self.moved_coordinate,
+                "moved_rad": self.moved_rad,
+            }
+        return {**out, "landing_s": self.landing_s}
 
 
 def landing_s(phase: PhaseLike) -> float | None:
