@@ -35,8 +35,9 @@ from numpy.polynomial import legendre as leg
 from imupipe.conventions import JOINTS, joint_weights
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.combination import most_monotone_combination
-from imupipe.motion.lead import leading_stall
+from imupipe.motion.lead import LeadParams, leading_stall
 from imupipe.motion.monotone import MonotoneTheta, PhaseLike, ReversalSpan, monotone_theta, reversal_spans
+from imupipe.motion.params import PhaseParams
 from imupipe.motion.trim import Trim, trailing_turn
 
 #: Name of the generator that is the most monotone combination of the joints (``GeneratorChoice.weights``).
@@ -53,6 +54,10 @@ class GeneratorParams:
         default_std_rad: Angle uncertainty [rad] where ``q_std`` lacks a coordinate (typ. 0.005, ~0.3 deg).
         candidates: Coordinates considered by ``"auto"``; None = every coordinate given.
         degree: Polynomial degree of the constraint fit that ranks the monotonic candidates (seed: 3).
+        low_floor_rad_s: Theta rests while it turns slower than this [rad/s] (typ. 0.05; the ``[motion]`` key of
+            the phases' rest threshold, whose default it is): a rise whose joints move while theta rests, for
+            ``min_rest_s`` or longer before seat-off, is used from theta's onset (:mod:`imupipe.motion.lead`).
+        min_rest_s: The shortest such seated lead [s] (typ. 0.15; the phases' shortest rest, same key).
     """
 
     reversal_k: float = 4.0
@@ -60,6 +65,8 @@ class GeneratorParams:
     default_std_rad: float = 0.005
     candidates: tuple[str, ...] | None = None
     degree: int = 3
+    low_floor_rad_s: float = PhaseParams.low_floor_rad_s
+    min_rest_s: float = PhaseParams.min_rest_s
 
 
 @dataclass(frozen=True)
@@ -346,9 +353,8 @@ def _phase_generator(
     increasing = scores[name].increasing
     lead = None
     if tail is None:
-        lead = leading_stall(
-            name, t, q, q_std, ph, increasing=increasing, k=p.reversal_k, default_std_rad=p.default_std_rad
-        )
+        limits = LeadParams(p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad)
+        lead = leading_stall(name, t, q, q_std, ph, increasing=increasing, params=limits)
     start = lead.end_index if lead is not None else ph.start_index
     sd = np.asarray(q_std[name], dtype=float) if name in q_std else np.full(t.size, p.default_std_rad)
     sl = slice(start, end + 1)

@@ -23,12 +23,32 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
+from dataclasses import dataclass
 
 import numpy as np
 
 from imupipe.conventions import JOINTS
 from imupipe.motion.monotone import PhaseLike
 from imupipe.motion.trim import Trim
+
+
+@dataclass(frozen=True)
+class LeadParams:
+    """Thresholds of :func:`leading_stall` (the generator's choice passes its own, :mod:`imupipe.motion.generator`).
+
+    Attributes:
+        rest_rad_s: A coordinate turning slower than this rests [rad/s] (typ. 0.05, ``PhaseParams.low_floor_rad_s``).
+        min_rest_s: The body must move (some joint faster than ``rest_rad_s``) this long while theta rests [s]
+            (typ. 0.15, ``PhaseParams.min_rest_s``: the shortest rest the phases count).
+        k: The body's largest change in the lead must reach ``k`` sigma of the difference (typ. 4, the reversal
+            rule of :mod:`imupipe.motion.monotone`).
+        default_std_rad: Angle uncertainty [rad] where ``q_std`` lacks a name or a sample (typ. 0.005).
+    """
+
+    rest_rad_s: float
+    min_rest_s: float
+    k: float
+    default_std_rad: float
 
 
 def seat_off_s(phase: PhaseLike) -> float | None:
@@ -48,79 +68,80 @@ def leading_stall(
     phase: PhaseLike,
     *,
     increasing: bool,
-    k: float,
-    default_std_rad: float,
+    params: LeadParams,
 ) -> Trim | None:
     """The lead of a rise (module doc) for the generator ``name``; None when it has none or may not be cut.
 
     Args:
         name: The generator; ``q[name]`` is theta (N,) [rad] (NaN: unknown).
-        time_s: Sample times (N,) [s] of the whole record (``phase`` indexes it).
-        q: Every coordinate (N,) [rad] by name, the generator included; the others are the body whose motion
-            in the lead is checked.
-        q_std: Their 1-sigma uncertainty (N,) [rad]; a missing name or NaN sample uses ``default_std_rad``.
+        time_s: Sample times (N,) [s] of the whole record (``phase`` indexes it), uniform.
+        q: Every coordinate (N,) [rad] by name, the generator included; the joints among the others
+            (:data:`imupipe.conventions.JOINTS`) are the body whose motion in the lead is checked.
+        q_std: Their 1-sigma uncertainty (N,) [rad]; a missing name or NaN sample uses
+            ``params.default_std_rad``.
         phase: The rise (``kind``, ``start_index``, ``end_index``, ``seat_off_s``).
         increasing: The generator's direction over the phase.
-        k: A change below ``k`` sigma of the difference of two samples is noise (``GeneratorParams.reversal_k``).
-        default_std_rad: Uncertainty [rad] where ``q_std`` lacks a name or a sample.
+        params: The thresholds (:class:`LeadParams`).
 
     Returns:
-        ``Trim(part="lead")``: samples ``start_index`` (the phase's first) to ``end_index`` (the onset, the
-        core's first sample, kept in the core), ``size_rad`` the generator's change over the lead (towards its
-        direction; <= 0 when it went back a little), ``noise_rad`` its 1-sigma, ``moved_coordinate`` and
-        ``moved_rad`` the coordinate that moved most in the lead (in units of its noise) and by how much [rad].
+        ``Trim(part="lead")``: samples ``start_index`` (the phase's first) to ``end_index`` (the onset: the first
+        sample at which theta turns faster than ``params.rest_rad_s``, the core's first sample), ``size_rad``
+        theta's change over the lead towards its direction [rad], ``noise_rad`` its 1-sigma [rad],
+        ``moved_coordinate`` and ``moved_rad`` the joint that moved most in the lead (relative to its noise)
+        and by how much [rad].
     """
     off = seat_off_s(phase) if phase.kind == "sit_to_stand" else None
-    if off is None:
-        return None
     a, b = phase.start_index, phase.end_index
-    t = np.asarray(time_s[a : b + 1], dtype=float)
-    sign = 1.0 if increasing else -1.0
-    theta = np.asarray(q[name][a : b + 1], dtype=float)
-    sd = _std(q_std, name, a, b, default_std_rad)
-    finite = np.flatnonzero(np.isfinite(theta))
-    if finite.size < 2:
+    if off is None or b - a < 2:
         return None
-    first = int(finite[0])
-    x = sign * (theta - theta[first])
-    noise = np.hypot(sd[first], sd)
-    left = np.flatnonzero(np.isfinite(x) & (x >= k * noise))
-    if not left.size:
-        return None  # theta never leaves its start: not a rise this generator describes (refused elsewhere)
-    onset = int(left[0])
-    still = int(np.argmax(np.isfinite(x) & (x >= noise)))  # theta within one sigma of its start before it
-    if t[onset] > off or still <= first:
-        return None  # starts to move only after seat-off, or moves from the start
+    t = np.asarray(time_s, dtype=float)
+    dt = float(np.median(np.diff(t[a : b + 1])))
+    theta = np.asarray(q[name], dtype=float)
+    rate = _rate(theta, t, a, b)
+    onset = int(np.argmax(~(np.abs(rate) <= params.rest_rad_s)))  # NaN: not known to rest
+    if onset == 0 or t[a + onset] > off:
+        return None  # moves from the start, or rests until after seat-off (not held by the seat)
+    body = [j for j in JOINTS if j in q and j != name]
+    moving = np.zeros(onset, dtype=bool)
     moved, moved_name, moved_rad = 0.0, "", 0.0
-    for other, values in q.items():
-        if other == name or other not in JOINTS:
-            continue
-        y = np.asarray(values[a : a + still + 1], dtype=float)
-        ok = np.flatnonzero(np.isfinite(y))
+    for j in body:
+        y = np.asarray(q[j], dtype=float)
+        moving |= np.abs(_rate(y, t, a, b)[:onset]) > params.rest_rad_s
+        seg = y[a : a + onset + 1]
+        ok = np.flatnonzero(np.isfinite(seg))
         if ok.size < 2:
             continue
-        osd = _std(q_std, other, a, a + still, default_std_rad)
-        change = np.abs(y[ok] - y[ok[0]])
-        ratio = change / np.hypot(osd[ok[0]], osd[ok])
+        sd = _std(q_std, j, a, a + onset, params.default_std_rad)
+        change = np.abs(seg[ok] - seg[ok[0]])
+        ratio = change / np.hypot(sd[ok[0]], sd[ok])
         i = int(np.argmax(ratio))
         if ratio[i] > moved:
-            moved, moved_name, moved_rad = float(ratio[i]), other, float(change[i])
-    if moved < k:
-        return None  # the body does not move beyond its noise either: nothing the constraint misses
+            moved, moved_name, moved_rad = float(ratio[i]), j, float(change[i])
+    if moving.sum() * dt < params.min_rest_s or moved < params.k:
+        return None  # the body hardly moves while theta rests: nothing the constraint misses
+    sd_theta = _std(q_std, name, a, a + onset, params.default_std_rad)
+    sign = 1.0 if increasing else -1.0
     return Trim(
         name,
         a,
         a + onset,
-        float(t[0]),
-        float(t[onset]),
-        float(x[onset]),
-        float(noise[onset]),
-        float("nan"),
+        float(t[a]),
+        float(t[a + onset]),
+        float(sign * (theta[a + onset] - theta[a])),
+        float(np.hypot(sd_theta[0], sd_theta[-1])),
+        math.nan,
         part="lead",
         seat_off_s=off,
         moved_coordinate=moved_name,
         moved_rad=moved_rad,
     )
+
+
+def _rate(x: np.ndarray, t: np.ndarray, a: int, b: int) -> np.ndarray:
+    """The rate of ``x`` [rad/s] over samples ``a..b`` (central differences on the whole record; NaN next to a
+    NaN sample)."""
+    lo, hi = max(a - 1, 0), min(b + 2, x.size)
+    return np.gradient(x[lo:hi], t[lo:hi])[a - lo : a - lo + b - a + 1]
 
 
 def _std(q_std: Mapping[str, np.ndarray], name: str, a: int, b: int, default_rad: float) -> np.ndarray:

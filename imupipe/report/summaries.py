@@ -221,9 +221,10 @@ class MotionSummary(Summary):
         max_theta_departure_rad: Largest departure of the monotone generator from the measured one [rad]
             (None: no phase).
         generator_residual_rad: Per candidate, its constraint-fit residual [rad] (the ranking of ``auto``).
-        generator_trimmed: Per trimmed phase (a sit-down that overshoots, cut at the generator's turn), its
-            index among the transitions, kind and the trimmed interval (``Trim.to_json``: start/end [s], size
-            [rad], coordinate); empty: every phase used whole.
+        generator_trimmed: Per trimmed phase (a sit-down that overshoots, cut at the generator's turn, part
+            ``"tail"``; a rise whose body leans on the seat before the generator moves, used from its onset, part
+            ``"lead"``), its index among the transitions, kind and the trimmed interval (``Trim.to_json``:
+            start/end [s], size [rad], coordinate); empty: every phase used whole.
     """
 
     transitions: int
