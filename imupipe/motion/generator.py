@@ -58,6 +58,7 @@ class GeneratorParams:
             the phases' rest threshold, whose default it is): a rise whose joints move while theta rests, for
             ``min_rest_s`` or longer before seat-off, is used from theta's onset (:mod:`imupipe.motion.lead`).
         min_rest_s: The shortest such seated lead [s] (typ. 0.15; the phases' shortest rest, same key).
+        velocity_window_s: Window of the rates' local quadratic fit in that test [s] (typ. 0.2; same key).
     """
 
     reversal_k: float = 4.0
@@ -67,6 +68,7 @@ class GeneratorParams:
     degree: int = 3
     low_floor_rad_s: float = PhaseParams.low_floor_rad_s
     min_rest_s: float = PhaseParams.min_rest_s
+    velocity_window_s: float = PhaseParams.velocity_window_s
 
 
 @dataclass(frozen=True)
@@ -353,7 +355,7 @@ def _phase_generator(
     increasing = scores[name].increasing
     lead = None
     if tail is None:
-        limits = LeadParams(p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad)
+        limits = LeadParams(p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad, p.velocity_window_s)
         lead = leading_stall(name, t, q, q_std, ph, increasing=increasing, params=limits)
     start = lead.end_index if lead is not None else ph.start_index
     sd = np.asarray(q_std[name], dtype=float) if name in q_std else np.full(t.size, p.default_std_rad)

@@ -29,6 +29,7 @@ import numpy as np
 
 from imupipe.conventions import JOINTS
 from imupipe.motion.monotone import PhaseLike
+from imupipe.motion.posture import velocity_from_angles
 from imupipe.motion.trim import Trim
 
 
@@ -43,12 +44,14 @@ class LeadParams:
         k: The body's largest change in the lead must reach ``k`` sigma of the difference (typ. 4, the reversal
             rule of :mod:`imupipe.motion.monotone`).
         default_std_rad: Angle uncertainty [rad] where ``q_std`` lacks a name or a sample (typ. 0.005).
+        window_s: Window of the rates' local quadratic fit [s] (typ. 0.2, ``PhaseParams.velocity_window_s``).
     """
 
     rest_rad_s: float
     min_rest_s: float
     k: float
     default_std_rad: float
+    window_s: float
 
 
 def seat_off_s(phase: PhaseLike) -> float | None:
@@ -96,9 +99,17 @@ def leading_stall(
         return None
     t = np.asarray(time_s, dtype=float)
     dt = float(np.median(np.diff(t[a : b + 1])))
+    sign = 1.0 if increasing else -1.0
     theta = np.asarray(q[name], dtype=float)
-    rate = _rate(theta, t, a, b)
-    onset = int(np.argmax(~(np.abs(rate) <= params.rest_rad_s)))  # NaN: not known to rest
+    sd_theta = _std(q_std, name, a, b, params.default_std_rad)
+    x = sign * (theta[a : b + 1] - theta[a])
+    left = np.flatnonzero(x >= params.k * np.hypot(sd_theta[0], sd_theta))
+    if not np.isfinite(theta[a]) or not left.size:
+        return None  # unknown start, or theta never leaves it (refused elsewhere)
+    moves = sign * _rate(theta, t, a, b, params.window_s) > params.rest_rad_s  # NaN: not known to move
+    onset = int(left[0])
+    while onset > 0 and moves[onset - 1]:
+        onset -= 1  # back to the start of the movement under way when theta leaves its noise
     if onset == 0 or t[a + onset] > off:
         return None  # moves from the start, or rests until after seat-off (not held by the seat)
     body = [j for j in JOINTS if j in q and j != name]
@@ -106,7 +117,7 @@ def leading_stall(
     moved, moved_name, moved_rad = 0.0, "", 0.0
     for j in body:
         y = np.asarray(q[j], dtype=float)
-        moving |= np.abs(_rate(y, t, a, b)[:onset]) > params.rest_rad_s
+        moving |= np.abs(_rate(y, t, a, b, params.window_s)[:onset]) > params.rest_rad_s
         seg = y[a : a + onset + 1]
         ok = np.flatnonzero(np.isfinite(seg))
         if ok.size < 2:
@@ -119,8 +130,6 @@ def leading_stall(
             moved, moved_name, moved_rad = float(ratio[i]), j, float(change[i])
     if moving.sum() * dt < params.min_rest_s or moved < params.k:
         return None  # the body hardly moves while theta rests: nothing the constraint misses
-    sd_theta = _std(q_std, name, a, a + onset, params.default_std_rad)
-    sign = 1.0 if increasing else -1.0
     return Trim(
         name,
         a,
@@ -128,7 +137,7 @@ def leading_stall(
         float(t[a]),
         float(t[a + onset]),
         float(sign * (theta[a + onset] - theta[a])),
-        float(np.hypot(sd_theta[0], sd_theta[-1])),
+        float(np.hypot(sd_theta[0], sd_theta[onset])),
         math.nan,
         part="lead",
         seat_off_s=off,
@@ -137,11 +146,13 @@ def leading_stall(
     )
 
 
-def _rate(x: np.ndarray, t: np.ndarray, a: int, b: int) -> np.ndarray:
-    """The rate of ``x`` [rad/s] over samples ``a..b`` (central differences on the whole record; NaN next to a
-    NaN sample)."""
-    lo, hi = max(a - 1, 0), min(b + 2, x.size)
-    return np.gradient(x[lo:hi], t[lo:hi])[a - lo : a - lo + b - a + 1]
+def _rate(x: np.ndarray, t: np.ndarray, a: int, b: int, window_s: float) -> np.ndarray:
+    """The rate of ``x`` [rad/s] over samples ``a..b``: the slope of a local quadratic over ``window_s``
+    (:func:`imupipe.motion.posture.velocity_from_angles`, on the phase and a window either side; NaN at NaN)."""
+    dt = float(np.median(np.diff(t[a : b + 1])))
+    pad = int(round(window_s / dt)) + 1
+    lo, hi = max(a - pad, 0), min(b + pad + 1, x.size)
+    return velocity_from_angles(t[lo:hi], x[lo:hi], window_s)[a - lo : a - lo + b - a + 1]
 
 
 def _std(q_std: Mapping[str, np.ndarray], name: str, a: int, b: int, default_rad: float) -> np.ndarray:
