@@ -471,6 +471,7 @@ def issue12_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         ),
         "generators": sorted({r["generator"] for r in rows}),
         "trimmed": [sum(r.get("generator_trimmed", [0, 0])[i] for r in rows) for i in (0, 1)],
+        "lead_trimmed": [sum(r.get("generator_lead_trimmed", [0, 0])[i] for r in rows) for i in (0, 1)],
     }  # fmt: skip
     s["pass"] = bool(
         not refused and len(seg) and s["segment_max_deg"] <= TARGETS["segment_deg"]
@@ -654,6 +655,12 @@ def _issue12_section(summaries: dict[str, dict[str, Any]]) -> list[str]:
            "phases given to the generator: " + ", ".join(f"`{k}` {v['trimmed'][0]}/{v['trimmed'][1]}"
                                                           for k, v in summaries.items() if v["trimmed"][0])]
           if any(v["trimmed"][0] for v in summaries.values()) else []),
+        *(["", "Rises used from the generator's onset after a seated lean (the joints moving while the thigh "
+           "rests on the seat, before seat-off: `imupipe.motion.lead`; the VHC scored from the onset, the phase "
+           "and its events unchanged), phases cut / phases given to the generator: "
+           + ", ".join(f"`{k}` {v['lead_trimmed'][0]}/{v['lead_trimmed'][1]}"
+                       for k, v in summaries.items() if v["lead_trimmed"][0])]
+          if any(v["lead_trimmed"][0] for v in summaries.values()) else []),
         *(["", "First refusal per scenario:", *refusals] if refusals else []),
     ]  # fmt: skip
 

@@ -72,14 +72,20 @@ class MotionConfig(_Section):
         examples=["auto"],
     )
     low_floor_rad_s: float = _motion(
-        "low_floor_rad_s", "[rad/s] Lower bound of the rest/motion hysteresis low threshold.", 0.05, gt=0
+        "low_floor_rad_s",
+        "[rad/s] Lower bound of the rest/motion hysteresis low threshold; the motion generator rests below it "
+        "(a rise's seated lead, `imupipe.motion.lead`).",
+        0.05,
+        gt=0,
     )
     high_floor_rad_s: float = _motion(
         "high_floor_rad_s", "[rad/s] Lower bound of the motion-core threshold.", 0.3, gt=0
     )
     min_rest_s: float = _motion(
         "min_rest_s",
-        "[s] Shortest rest; shorter pauses belong to the motion around them.",
+        "[s] Shortest rest; shorter pauses belong to the motion around them. Also the shortest seated lead of a "
+        "rise (the joints moving while the motion generator rests, before seat-off) cut from the generator's "
+        "phase.",
         0.15,
         gt=0,
     )

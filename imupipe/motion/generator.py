@@ -355,7 +355,9 @@ def _phase_generator(
     increasing = scores[name].increasing
     lead = None
     if tail is None:
-        limits = LeadParams(p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad, p.velocity_window_s)
+        limits = LeadParams(
+            p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad, p.velocity_window_s
+        )
         lead = leading_stall(name, t, q, q_std, ph, increasing=increasing, params=limits)
     start = lead.end_index if lead is not None else ph.start_index
     sd = np.asarray(q_std[name], dtype=float) if name in q_std else np.full(t.size, p.default_std_rad)

@@ -72,12 +72,20 @@ def test_a_quasi_static_rise_is_used_from_the_thighs_true_onset(seed):
         core = slice(ph.start_index, lead.end_index + 1)
         assert np.ptp(case.q["thigh"][core]) < P.reversal_k * SIGMA * np.sqrt(2.0)
         assert abs(lead.size_rad) < P.reversal_k * lead.noise_rad
-        true_moved = float(np.max(np.abs(case.q[lead.moved_coordinate][core] - case.q[lead.moved_coordinate][ph.start_index])))
+        true_moved = float(
+            np.max(
+                np.abs(case.q[lead.moved_coordinate][core] - case.q[lead.moved_coordinate][ph.start_index])
+            )
+        )
         assert abs(lead.moved_rad - true_moved) <= 4 * 2 * SIGMA, (lead.moved_rad, true_moved)
-        assert lead.moved_coordinate == "hip" and true_moved > 0.3 * RISE_STYLES["quasi_static"].trunk_lead_rad
+        assert (
+            lead.moved_coordinate == "hip" and true_moved > 0.3 * RISE_STYLES["quasi_static"].trunk_lead_rad
+        )
         # the phase still starts at the trunk's flexion start (the body's event, within the 0.2-s edge target of
         # the true one), well ahead of the lead's end
-        true_start = min((r["trunk_flexion_start_s"] for r in case.repetitions), key=lambda s: abs(s - ph.start_s))
+        true_start = min(
+            (r["trunk_flexion_start_s"] for r in case.repetitions), key=lambda s: abs(s - ph.start_s)
+        )
         assert ph.extra["trunk_flexion_start_s"] == pytest.approx(ph.start_s, abs=1e-3)
         assert abs(ph.start_s - true_start) <= 0.2 and ph.start_s < lead.end_s - P.min_rest_s
     assert rises >= 3
@@ -88,10 +96,16 @@ def test_a_quasi_static_rise_is_used_from_the_thighs_true_onset(seed):
     doc = choice.to_json()
     json.dumps(doc, allow_nan=False)
     annotated = found.to_json(generator_trims=choice.phase_trims())["phases"]
-    leads = [p["generator_trimmed"] for p in annotated if p.get("generator_trimmed", {}).get("part") == "lead"]
-    assert len(leads) == rises and all(x["moved_coordinate"] == "hip" and x["seat_off_s"] > x["end_s"] for x in leads)
+    leads = [
+        p["generator_trimmed"] for p in annotated if p.get("generator_trimmed", {}).get("part") == "lead"
+    ]
+    assert len(leads) == rises and all(
+        x["moved_coordinate"] == "hip" and x["seat_off_s"] > x["end_s"] for x in leads
+    )
     assert [p["trimmed"] for p in doc["phases"]] == [p.get("generator_trimmed") for p in annotated]
-    assert found.to_json()["phases"] == [{k: v for k, v in p.items() if k != "generator_trimmed"} for p in annotated]
+    assert found.to_json()["phases"] == [
+        {k: v for k, v in p.items() if k != "generator_trimmed"} for p in annotated
+    ]
 
 
 @pytest.mark.parametrize(
@@ -168,7 +182,9 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     hip = 1.6 + lean * (3 * u**2 - 2 * u**3)
     t, q, std, a, b = _record(theta, hip)
     kink = float(t[a + still - 1])
-    lead = leading_stall("thigh", t, q, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True, params=LIMITS)
+    lead = leading_stall(
+        "thigh", t, q, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True, params=LIMITS
+    )
     assert lead is not None and lead.part == "lead" and lead.start_index == a
     assert abs(lead.end_s - kink) <= 0.5 * P.velocity_window_s + 0.01, (lead.end_s, kink)
     assert lead.moved_coordinate == "hip"  # the ankle follows theta (0.1 of it): within its noise in the lead
