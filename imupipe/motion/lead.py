@@ -30,7 +30,7 @@ import numpy as np
 from imupipe.conventions import JOINTS
 from imupipe.motion.monotone import PhaseLike
 from imupipe.motion.posture import velocity_from_angles
-from imupipe.motion.trim import Trim
+from imupipe.motion.trim import Trim, phase_event_s
 
 
 @dataclass(frozen=True)
@@ -57,10 +57,7 @@ class LeadParams:
 def seat_off_s(phase: PhaseLike) -> float | None:
     """The rise's seat-off [s] when the phase carries it (``Phase.seat_off_s``, e.g.
     :class:`imupipe.motion.phases.Phase`); None otherwise (a sit-down, a bare window, seat-off not found)."""
-    value = getattr(phase, "seat_off_s", None)
-    if value is None or not math.isfinite(float(value)):
-        return None
-    return float(value)
+    return phase_event_s(phase, "seat_off_s")
 
 
 def leading_stall(

@@ -29,10 +29,11 @@ from imupipe.motion.monotone import PhaseLike, ReversalSpan
 
 @dataclass(frozen=True)
 class Trim:
-    """The part of a phase cut off after the generator's turn (module doc).
+    """The part of a phase cut off: after the generator's turn (a tail, module doc) or before its onset (a lead,
+    :mod:`imupipe.motion.lead`).
 
     Attributes:
-        coordinate: The generator whose turn it is.
+        coordinate: The generator whose turn (or onset) it is.
         start_index, end_index: Samples of the trimmed part: the turn (the core's last sample, kept in the
             core) and the phase's last sample.
         start_s, end_s: Their times [s].
@@ -86,7 +87,13 @@ class Trim:
 def landing_s(phase: PhaseLike) -> float | None:
     """The phase's landing [s]: the sit-down's seat-on when the phase carries it (``Phase.landing_s``, e.g.
     :class:`imupipe.motion.phases.Phase`); None otherwise (a rise, a bare window, seat-on not found)."""
-    value = getattr(phase, "landing_s", None)
+    return phase_event_s(phase, "landing_s")
+
+
+def phase_event_s(phase: PhaseLike, name: str) -> float | None:
+    """The phase's event ``name`` [s] (an attribute such as ``landing_s`` or ``seat_off_s``); None when the phase
+    lacks it or it is None or not finite."""
+    value = getattr(phase, name, None)
     if value is None or not math.isfinite(float(value)):
         return None
     return float(value)
