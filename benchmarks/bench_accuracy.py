@@ -276,7 +276,12 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         tr = next((tr for p, tr in zip(matched, true_tr, strict=True) if p is ph), None)
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
-        sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
+        # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
+        theta_all = (truth_q[choice.name] if choice.name in truth_q
+                     else sum(w * truth_q[j] for j, w in choice.weights.items()))  # fmt: skip
+        # the true phase while its true generator advances: a turn-round without a pause (5xSTS) overlaps the
+        # rise's end with the sit-down's start, the true theta still finishing the one in the other's interval
+        sel = _advancing((t >= tr["start_s"]) & (t <= tr["end_s"]), theta_all, gen.theta.increasing)
         # the constraint describes the sit-down up to the generator's turn, not the settling back after it (a
         # reversal no q = Phi(theta) can follow), and the rise from the generator's onset, not the seated lean
         # before it (the body moving at a constant theta): scored on the same footing as it is fitted
@@ -284,9 +289,7 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
             sel &= t > gen.trimmed.end_s
         elif gen.trimmed is not None:
             sel &= t < gen.trimmed.start_s
-        # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
-        theta_true = (truth_q[choice.name] if choice.name in truth_q
-                      else sum(w * truth_q[j] for j, w in choice.weights.items()))[sel]  # fmt: skip
+        theta_true = theta_all[sel]
         per_phase.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in fit.functions.items()
                           if k != choice.name})  # fmt: skip
         pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()
@@ -315,6 +318,27 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         max(((k, v) for d in per_phase for k, v in d.items()), key=lambda kv: kv[1])[0] if worst else ""
     )
     out["chain_s"] = time.perf_counter() - t0
+    return out
+
+
+def _advancing(sel: np.ndarray, theta_true: np.ndarray, increasing: bool) -> np.ndarray:
+    """``sel`` (a true phase's samples) from the true generator's lowest point against its direction in the
+    phase's first half (the first such sample) to its highest in the second half (the last): where the true
+    theta advances over the phase. A phase whose true theta is monotone keeps every sample; one that overlaps its neighbour's motion (a
+    turn-round without a pause: the true theta still finishing the rise when the sit-down's interval begins)
+    loses the overlap, where no q = Phi(theta) of this phase describes the truth."""
+    idx = np.flatnonzero(sel)
+    if idx.size < 4:
+        return sel
+    x = (1.0 if increasing else -1.0) * np.asarray(theta_true, dtype=float)[idx]
+    half = idx.size // 2
+    head, tail = x[:half], x[half:]
+    lo = int(np.flatnonzero(head == np.nanmin(head))[0]) if np.isfinite(head).any() else 0
+    hi = half + (
+        int(np.flatnonzero(tail == np.nanmax(tail))[-1]) if np.isfinite(tail).any() else tail.size - 1
+    )
+    out = np.zeros_like(sel)
+    out[idx[lo : hi + 1]] = True
     return out
 
 
