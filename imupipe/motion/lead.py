@@ -103,7 +103,8 @@ def leading_stall(
     left = np.flatnonzero(x >= params.k * np.hypot(sd_theta[0], sd_theta))
     if not np.isfinite(theta[a]) or not left.size:
         return None  # unknown start, or theta never leaves it (refused elsewhere)
-    moves = sign * _rate(theta, t, a, b, params.window_s) > params.rest_rad_s  # NaN: not known to move
+    rate = sign * _rate(theta, t, a, b, params.window_s)
+    moves = ~(rate <= params.rest_rad_s)  # NaN (a packet-loss gap): the movement under way goes on through it
     onset = int(left[0])
     while onset > 0 and moves[onset - 1]:
         onset -= 1  # back to the start of the movement under way when theta leaves its noise

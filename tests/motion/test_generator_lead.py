@@ -189,6 +189,11 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     assert abs(lead.end_s - kink) <= 0.5 * P.velocity_window_s + 0.01, (lead.end_s, kink)
     assert lead.moved_coordinate == "hip"  # the ankle follows theta (0.1 of it): within its noise in the lead
     assert lead.moved_rad == pytest.approx(np.max(np.abs(hip[: lead.end_index - a + 1] - hip[0])), abs=1e-12)
+    gap = {**q, "thigh": q["thigh"].copy()}
+    gap["thigh"][a + still + 10 : a + still + 13] = np.nan  # packet loss in the movement: the onset is kept
+    again = leading_stall("thigh", t, gap, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+                          params=LIMITS)  # fmt: skip
+    assert again is not None and again.end_index == lead.end_index
     early = Rise("sit_to_stand", a, b, kink - 0.3)
     assert leading_stall("thigh", t, q, std, early, increasing=True, params=LIMITS) is None
     for other in (Rise("sit_to_stand", a, b, None), Rise("stand_to_sit", a, b, float(t[b]))):
