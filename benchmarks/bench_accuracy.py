@@ -673,8 +673,16 @@ def _issue12_section(summaries: dict[str, dict[str, Any]]) -> list[str]:
         "slope (the fit is given the pairs (theta_meas, q_meas), not q alone). Relation (the target's measure): "
         "per coordinate, the fit's error minus the measured pairs' distance from the true relation, q_meas - "
         "R(theta_meas) (`imupipe.vhc.relation`), then the worst; `benchmarks/vhc_excess_decomposition.py` "
-        "prints the parts per coordinate.", "",
+        "prints the parts per coordinate. The true motion scored: each true phase while its true generator "
+        "advances (from its lowest point against the phase's direction in the phase's first half to its highest "
+        "in the second): a turn-round without a pause overlaps the rise's end with the sit-down's start (the true "
+        "thigh still rising in the sit-down's interval), where no constraint of this phase describes the truth; "
+        "and within the part the fit was given: up to a sit-down's trimmed turn, from a rise's trimmed lead.", "",
         f"Scenarios failing a target: {len(failing)} of {len(summaries)}.",
+        *(["", "`quasi_static` rise start: the synthetic trunk leans 0.45 s before the thigh moves and the thigh "
+           "starts slowly, so the true trunk-flexion start (the body's event a rise starts at, as the detected "
+           "one does) is about 1.0 s before seat-off: the 0.5-s lead target cannot hold for this strategy while "
+           "the rise is bounded by the body's events."] if "quasi_static" in summaries else []),
         *(["", "Sit-downs cut at the generator's turn after seat-on (`imupipe.motion.trim`), phases cut / "
            "phases given to the generator: " + ", ".join(f"`{k}` {v['trimmed'][0]}/{v['trimmed'][1]}"
                                                           for k, v in summaries.items() if v["trimmed"][0])]
