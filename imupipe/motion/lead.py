@@ -8,15 +8,20 @@ other coordinates at a constant theta, which no constraint q = Phi(theta) can fo
 coordinate a function of theta). A quasi-static rise leans for about a second before the thighs move; a brisk
 one hardly at all.
 
-So a rise whose generator stays within its noise of its value at the rise's start while some other coordinate
-moves by more than its noise (``k`` sigma of the difference, the rule of :mod:`imupipe.motion.monotone`) has a
-*lead*: from the rise's start to the generator's onset, the lowest theta (highest for a falling theta) before it
-first leaves its start by ``k`` sigma. The generator's theta, the VHC fit and the controller use the phase from
-the onset on (the phase's core); the lead is reported (:class:`imupipe.motion.trim.Trim`, ``part="lead"``). The
-phase itself, its events and its boundaries stay the body's (the rise still starts at the trunk's flexion start).
-A lead is cut only before the rise's seat-off: a generator that starts to move only after the hips have left the
-seat is not held by the seat, and a rise without a known seat-off (a bare window, seat-off not found) is never
-cut. A generator that moves from the rise's first sample never has a lead.
+So a rise has a *lead* when its generator rests (turns slower than ``rest_rad_s``, the phases' rest threshold)
+from the rise's start while the joints move (some joint faster than that) for at least ``min_rest_s`` (the
+shortest rest the phases count) and one of them by ``k`` sigma of the difference or more (the noise rule of
+:mod:`imupipe.motion.monotone`). The lead runs from the rise's start to the generator's onset: the start of its
+movement under way when it first leaves its start value by ``k`` sigma. A rise whose joints follow the generator
+(any q = Phi(theta), however steep) moves them only as fast as Phi' times the generator's rate, which stays
+below the threshold for a few samples only of a smooth start (measured on the synthetic strategies: <= 0.04 s
+of joints moving while the thigh rests, against ~0.5 s in a quasi-static rise). The generator's theta, the VHC
+fit and the controller use the phase from the onset on (the phase's core); the lead is reported
+(:class:`imupipe.motion.trim.Trim`, ``part="lead"``). The phase itself, its events and its boundaries stay the
+body's (the rise still starts at the trunk's flexion start). A lead is cut only before the rise's seat-off: a
+generator that starts to move only after the hips have left the seat is not held by the seat, and a rise without
+a known seat-off (a bare window, seat-off not found) is never cut. A generator that moves from the rise's first
+sample never has a lead.
 """
 
 from __future__ import annotations
@@ -84,8 +89,9 @@ def leading_stall(
         params: The thresholds (:class:`LeadParams`).
 
     Returns:
-        ``Trim(part="lead")``: samples ``start_index`` (the phase's first) to ``end_index`` (the onset: the first
-        sample at which theta turns faster than ``params.rest_rad_s``, the core's first sample), ``size_rad``
+        ``Trim(part="lead")``: samples ``start_index`` (the phase's first) to ``end_index`` (the onset: the start
+        of theta's movement, faster than ``params.rest_rad_s``, under way when theta first leaves its start value
+        by ``params.k`` sigma; the core's first sample), ``size_rad``
         theta's change over the lead towards its direction [rad], ``noise_rad`` its 1-sigma [rad],
         ``moved_coordinate`` and ``moved_rad`` the joint that moved most in the lead (relative to its noise)
         and by how much [rad].
