@@ -21,6 +21,10 @@ only motion reversal in a phase is the trailing one after the sit-down's seat-on
 monotone core, cut at its turn (:mod:`imupipe.motion.trim`); among those the constraint residual ranks as above,
 and only when none qualifies does ``"auto"`` take the combination. ``PhaseGenerator.start_index..end_index``
 is then the core (what the VHC fit and the controller use) and ``PhaseGenerator.trimmed`` the part cut off.
+
+A rise whose joints move while the chosen generator still rests on the seat (a quasi-static rise: the trunk leans
+before the thighs turn) is used from the generator's onset, the seated lead reported the same way
+(:mod:`imupipe.motion.lead`; ``GeneratorParams.low_floor_rad_s``, ``min_rest_s``).
 """
 
 from __future__ import annotations
@@ -104,11 +108,12 @@ class CandidateScore:
 
 @dataclass(frozen=True)
 class PhaseGenerator:
-    """The generator over one phase: samples ``start_index..end_index`` (inclusive; the phase's monotone core
-    when ``trimmed``), scores of every candidate (the chosen one's over the core), and the chosen theta made
-    monotone (``theta.theta_rad`` has end - start + 1 samples, NaN where the measured theta was NaN).
-    ``trimmed``: the part of the phase cut off after the generator's turn (:mod:`imupipe.motion.trim`), None
-    when the generator is monotone over the whole phase."""
+    """The generator over one phase: samples ``start_index..end_index`` (inclusive; the phase's core when
+    ``trimmed``), scores of every candidate (the chosen one's over the core when a tail was cut, over the whole
+    phase otherwise), and the chosen theta made monotone (``theta.theta_rad`` has end - start + 1 samples, NaN
+    where the measured theta was NaN). ``trimmed``: the part of the phase cut off, after the generator's turn
+    (``part="tail"``, :mod:`imupipe.motion.trim`) or before its onset in a rise whose joints moved while it
+    rested on the seat (``part="lead"``, :mod:`imupipe.motion.lead`); None when the phase is used whole."""
 
     kind: str
     start_index: int
