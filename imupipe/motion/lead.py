@@ -105,16 +105,20 @@ def leading_stall(
     sign = 1.0 if increasing else -1.0
     theta = np.asarray(q[name], dtype=float)
     sd_theta = _std(q_std, name, a, b, params.default_std_rad)
-    x = sign * (theta[a : b + 1] - theta[a])
-    left = np.flatnonzero(x >= params.k * np.hypot(sd_theta[0], sd_theta))
-    if not np.isfinite(theta[a]) or not left.size:
-        return None  # unknown start, or theta never leaves it (refused elsewhere)
+    finite = np.flatnonzero(np.isfinite(theta[a : b + 1]))
+    if finite.size < 2:
+        return None
+    first = int(finite[0])  # the start value: the phase's first known sample (a packet may be lost there)
+    x = sign * (theta[a : b + 1] - theta[a + first])
+    left = np.flatnonzero(x >= params.k * np.hypot(sd_theta[first], sd_theta))
+    if not left.size:
+        return None  # theta never leaves its start (refused elsewhere)
     rate = sign * _rate(theta, t, a, b, params.window_s)
     moves = ~(rate <= params.rest_rad_s)  # NaN (a packet-loss gap): the movement under way goes on through it
     onset = int(left[0])
     while onset > 0 and moves[onset - 1]:
         onset -= 1  # back to the start of the movement under way when theta leaves its noise
-    if onset == 0 or t[a + onset] > off:
+    if onset <= first or t[a + onset] > off:
         return None  # moves from the start, or rests until after seat-off (not held by the seat)
     body = [j for j in JOINTS if j in q and j != name]
     moving = np.zeros(onset, dtype=bool)
@@ -140,8 +144,8 @@ def leading_stall(
         a + onset,
         float(t[a]),
         float(t[a + onset]),
-        float(sign * (theta[a + onset] - theta[a])),
-        float(np.hypot(sd_theta[0], sd_theta[onset])),
+        float(x[onset]),
+        float(np.hypot(sd_theta[first], sd_theta[onset])),
         math.nan,
         part="lead",
         seat_off_s=off,

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,6 +19,7 @@ from hypothesis import strategies as st
 from real_tibia import tibia_inclination
 from synth_cases import measured, true_case
 
+from imupipe.config import Config
 from imupipe.motion.generator import GeneratorParams, choose_generator
 from imupipe.motion.lead import LeadParams, leading_stall, seat_off_s
 from imupipe.motion.phases import Phase, detect_phases
@@ -174,7 +176,7 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     """The thigh rests ``still`` samples (>= min_rest_s plus the rates' window) while the hip leans by ``lean``,
     then turns at ``speed``: the lead runs from the rise's start to the kink within half the rates' window (plus a
     sample), the hip is named with its lean up to the lead's end; with the seat-off before the kink, or unknown,
-    or a sit-down, or an unknown start, nothing is cut."""
+    or a sit-down, or no thigh sample, nothing is cut; the rise's first packets lost: the same lead."""
     rng = np.random.default_rng(seed)
     theta = -1.45 + np.concatenate([np.zeros(still), speed * np.arange(1, n_move + 1) / 100.0])
     theta = theta + 0.0005 * rng.standard_normal(theta.size)
@@ -198,10 +200,14 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     assert leading_stall("thigh", t, q, std, early, increasing=True, params=LIMITS) is None
     for other in (Rise("sit_to_stand", a, b, None), Rise("stand_to_sit", a, b, float(t[b]))):
         assert leading_stall("thigh", t, q, std, other, increasing=True, params=LIMITS) is None
-    with_nan = {**q, "thigh": q["thigh"].copy()}
-    with_nan["thigh"][a] = np.nan  # an unknown start: nothing to measure the rest against
-    assert leading_stall("thigh", t, with_nan, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+    unknown = {**q, "thigh": np.full(t.size, np.nan)}  # no thigh sample at all: nothing to measure
+    assert leading_stall("thigh", t, unknown, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
                          params=LIMITS) is None  # fmt: skip
+    lost = {**q, "thigh": q["thigh"].copy()}
+    lost["thigh"][a : a + 2] = np.nan  # the rise's first packets lost: the start value is the first known one
+    again = leading_stall("thigh", t, lost, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+                          params=LIMITS)  # fmt: skip
+    assert again is not None and again.end_index == lead.end_index
 
 
 def test_a_still_body_on_a_resting_generator_is_not_a_lead():
@@ -233,3 +239,51 @@ def test_real_tibia_rises_have_no_lead():
     for p in rises:
         assert p.seat_off_s is None
         assert leading_stall("shank", t, {"shank": incl}, std, p, increasing=False, params=LIMITS) is None
+
+
+def test_the_motion_stage_writes_the_leads(tmp_path: Path):
+    """The stage: generator.json per rise ``trimmed`` with part ``lead``, phases.json ``generator_trimmed`` on
+    the same transitions (their start and events unchanged), the summary's ``generator_trimmed``."""
+    from imupipe.pipeline._04_motion import MotionInputs, run
+
+    case = true_case("quasi_static", 104)
+    q, qd = measured(case, 104)
+
+    class Angles:
+        def available_series(self):
+            std = {k: np.full(case.time_s.size, SIGMA * np.sqrt(2.0)) for k in q}
+            return case.time_s, q, qd, std
+
+    result = run(MotionInputs(Angles()), Config(), tmp_path)  # type: ignore[arg-type]
+    gen = json.loads((tmp_path / "generator.json").read_text())
+    phases = json.loads((tmp_path / "phases.json").read_text())["phases"]
+    trims = [p["trimmed"] for p in gen["phases"]]
+    assert [p.get("generator_trimmed") for p in phases] == trims
+    assert [x["part"] if x else None for x in trims] == [
+        "lead" if p["kind"] == "sit_to_stand" else None for p in phases
+    ]
+    summary = result.summary.to_json()["generator_trimmed"]
+    assert [s["phase"] for s in summary] == [i for i, x in enumerate(trims) if x is not None]
+    for s in summary:
+        p = phases[s["phase"]]
+        assert s["kind"] == "sit_to_stand" and s["part"] == "lead" and s["coordinate"] == "thigh"
+        assert s["start_s"] == p["start_s"] == p["trunk_flexion_start_s"] < s["end_s"] <= p["seat_off_s"]
+
+
+def test_packet_loss_gaps_keep_the_lead():
+    """NaN runs of 1-4 samples over ~3 % of the record (dropped packets): every quasi-static rise still has its
+    lead, ending within the rates' half-window of the gap-free one."""
+    seed = 105
+    case = true_case("quasi_static", seed)
+    t = case.time_s
+    ends = []
+    for gaps in (0.0, 0.03):
+        q, qd = measured(case, seed, gap_fraction=gaps)
+        found = detect_phases(t, q, qd)
+        std = {k: np.full(t.size, SIGMA * np.sqrt(2.0)) for k in q}
+        choice = choose_generator(t, q, std, found.transitions)
+        ends.append(
+            [g.trimmed.end_s for g in choice.phases if g.trimmed is not None and g.trimmed.part == "lead"]
+        )
+    assert len(ends[0]) == len(ends[1]) >= 3
+    assert np.max(np.abs(np.subtract(ends[0], ends[1]))) <= 0.5 * P.velocity_window_s
