@@ -262,8 +262,11 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         return out
     vhc = fit_vhc(t, q, {k: angles.qd[k] for k in avail}, choice, q_std={k: angles.q_std[k] for k in avail})
     out["generator"] = choice.name
-    # sit-downs that overshoot, used up to the generator's turn (imupipe.motion.trim): (phases cut, phases)
-    out["generator_trimmed"] = [sum(tr is not None for tr in choice.phase_trims()), len(choice.phases)]
+    # sit-downs that overshoot, used up to the generator's turn (imupipe.motion.trim), and rises used from the
+    # generator's onset after a seated lean (imupipe.motion.lead): (phases cut, phases) each
+    parts = [g.trimmed.part if g.trimmed is not None else "" for g in choice.phases]
+    out["generator_trimmed"] = [parts.count("tail"), len(choice.phases)]
+    out["generator_lead_trimmed"] = [parts.count("lead"), len(choice.phases)]
     per_phase: list[dict[str, float]] = []
     pooled_err: list[dict[str, float]] = []
     angle_err: list[dict[str, float]] = []
@@ -273,14 +276,20 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         tr = next((tr for p, tr in zip(matched, true_tr, strict=True) if p is ph), None)
         if tr is None:
             continue  # a spurious transition has no true motion to compare with (counted as not matched)
-        sel = (t >= tr["start_s"]) & (t <= tr["end_s"])
-        if (
-            gen.trimmed is not None
-        ):  # the constraint describes the sit-down up to the generator's turn, not the
-            sel &= t < gen.trimmed.start_s  # settling back after it (a reversal no q = Phi(theta) can follow)
         # the generator's true value: a coordinate's own truth, or the combination theta = sum_j w_j q_j
-        theta_true = (truth_q[choice.name] if choice.name in truth_q
-                      else sum(w * truth_q[j] for j, w in choice.weights.items()))[sel]  # fmt: skip
+        theta_all = (truth_q[choice.name] if choice.name in truth_q
+                     else sum(w * truth_q[j] for j, w in choice.weights.items()))  # fmt: skip
+        # the true phase while its true generator advances: a turn-round without a pause (5xSTS) overlaps the
+        # rise's end with the sit-down's start, the true theta still finishing the one in the other's interval
+        sel = _advancing((t >= tr["start_s"]) & (t <= tr["end_s"]), theta_all, gen.theta.increasing)
+        # the constraint describes the sit-down up to the generator's turn, not the settling back after it (a
+        # reversal no q = Phi(theta) can follow), and the rise from the generator's onset, not the seated lean
+        # before it (the body moving at a constant theta): scored on the same footing as it is fitted
+        if gen.trimmed is not None and gen.trimmed.part == "lead":
+            sel &= t > gen.trimmed.end_s
+        elif gen.trimmed is not None:
+            sel &= t < gen.trimmed.start_s
+        theta_true = theta_all[sel]
         per_phase.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in fit.functions.items()
                           if k != choice.name})  # fmt: skip
         pooled_err.append({k: _rms_deg(f(theta_true), truth_q[k][sel]) for k, f in pooled[ph.kind].functions.items()
@@ -309,6 +318,27 @@ def run_chain(cfg: SynthConfig, fusion_params: FusionParams, work_dir: Path) -> 
         max(((k, v) for d in per_phase for k, v in d.items()), key=lambda kv: kv[1])[0] if worst else ""
     )
     out["chain_s"] = time.perf_counter() - t0
+    return out
+
+
+def _advancing(sel: np.ndarray, theta_true: np.ndarray, increasing: bool) -> np.ndarray:
+    """``sel`` (a true phase's samples) from the true generator's lowest point against its direction in the
+    phase's first half (the first such sample) to its highest in the second half (the last): where the true
+    theta advances over the phase. A phase whose true theta is monotone keeps every sample; one that overlaps its neighbour's motion (a
+    turn-round without a pause: the true theta still finishing the rise when the sit-down's interval begins)
+    loses the overlap, where no q = Phi(theta) of this phase describes the truth."""
+    idx = np.flatnonzero(sel)
+    if idx.size < 4:
+        return sel
+    x = (1.0 if increasing else -1.0) * np.asarray(theta_true, dtype=float)[idx]
+    half = idx.size // 2
+    head, tail = x[:half], x[half:]
+    lo = int(np.flatnonzero(head == np.nanmin(head))[0]) if np.isfinite(head).any() else 0
+    hi = half + (
+        int(np.flatnonzero(tail == np.nanmax(tail))[-1]) if np.isfinite(tail).any() else tail.size - 1
+    )
+    out = np.zeros_like(sel)
+    out[idx[lo : hi + 1]] = True
     return out
 
 
@@ -465,6 +495,7 @@ def issue12_summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
         ),
         "generators": sorted({r["generator"] for r in rows}),
         "trimmed": [sum(r.get("generator_trimmed", [0, 0])[i] for r in rows) for i in (0, 1)],
+        "lead_trimmed": [sum(r.get("generator_lead_trimmed", [0, 0])[i] for r in rows) for i in (0, 1)],
     }  # fmt: skip
     s["pass"] = bool(
         not refused and len(seg) and s["segment_max_deg"] <= TARGETS["segment_deg"]
@@ -642,12 +673,26 @@ def _issue12_section(summaries: dict[str, dict[str, Any]]) -> list[str]:
         "slope (the fit is given the pairs (theta_meas, q_meas), not q alone). Relation (the target's measure): "
         "per coordinate, the fit's error minus the measured pairs' distance from the true relation, q_meas - "
         "R(theta_meas) (`imupipe.vhc.relation`), then the worst; `benchmarks/vhc_excess_decomposition.py` "
-        "prints the parts per coordinate.", "",
+        "prints the parts per coordinate. The true motion scored: each true phase while its true generator "
+        "advances (from its lowest point against the phase's direction in the phase's first half to its highest "
+        "in the second): a turn-round without a pause overlaps the rise's end with the sit-down's start (the true "
+        "thigh still rising in the sit-down's interval), where no constraint of this phase describes the truth; "
+        "and within the part the fit was given: up to a sit-down's trimmed turn, from a rise's trimmed lead.", "",
         f"Scenarios failing a target: {len(failing)} of {len(summaries)}.",
+        *(["", "`quasi_static` rise start: the synthetic trunk leans 0.45 s before the thigh moves and the thigh "
+           "starts slowly, so the true trunk-flexion start (the body's event a rise starts at, as the detected "
+           "one does) is about 1.0 s before seat-off: the 0.5-s lead target cannot hold for this strategy while "
+           "the rise is bounded by the body's events."] if "quasi_static" in summaries else []),
         *(["", "Sit-downs cut at the generator's turn after seat-on (`imupipe.motion.trim`), phases cut / "
            "phases given to the generator: " + ", ".join(f"`{k}` {v['trimmed'][0]}/{v['trimmed'][1]}"
                                                           for k, v in summaries.items() if v["trimmed"][0])]
           if any(v["trimmed"][0] for v in summaries.values()) else []),
+        *(["", "Rises used from the generator's onset after a seated lean (the joints moving while the thigh "
+           "rests on the seat, before seat-off: `imupipe.motion.lead`; the VHC scored from the onset, the phase "
+           "and its events unchanged), phases cut / phases given to the generator: "
+           + ", ".join(f"`{k}` {v['lead_trimmed'][0]}/{v['lead_trimmed'][1]}"
+                       for k, v in summaries.items() if v["lead_trimmed"][0])]
+          if any(v["lead_trimmed"][0] for v in summaries.values()) else []),
         *(["", "First refusal per scenario:", *refusals] if refusals else []),
     ]  # fmt: skip
 

@@ -21,6 +21,10 @@ only motion reversal in a phase is the trailing one after the sit-down's seat-on
 monotone core, cut at its turn (:mod:`imupipe.motion.trim`); among those the constraint residual ranks as above,
 and only when none qualifies does ``"auto"`` take the combination. ``PhaseGenerator.start_index..end_index``
 is then the core (what the VHC fit and the controller use) and ``PhaseGenerator.trimmed`` the part cut off.
+
+A rise whose joints move while the chosen generator still rests on the seat (a quasi-static rise: the trunk leans
+before the thighs turn) is used from the generator's onset, the seated lead reported the same way
+(:mod:`imupipe.motion.lead`; ``GeneratorParams.low_floor_rad_s``, ``min_rest_s``).
 """
 
 from __future__ import annotations
@@ -35,7 +39,9 @@ from numpy.polynomial import legendre as leg
 from imupipe.conventions import JOINTS, joint_weights
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.combination import most_monotone_combination
+from imupipe.motion.lead import LeadParams, leading_stall
 from imupipe.motion.monotone import MonotoneTheta, PhaseLike, ReversalSpan, monotone_theta, reversal_spans
+from imupipe.motion.params import PhaseParams
 from imupipe.motion.trim import Trim, trailing_turn
 
 #: Name of the generator that is the most monotone combination of the joints (``GeneratorChoice.weights``).
@@ -52,6 +58,11 @@ class GeneratorParams:
         default_std_rad: Angle uncertainty [rad] where ``q_std`` lacks a coordinate (typ. 0.005, ~0.3 deg).
         candidates: Coordinates considered by ``"auto"``; None = every coordinate given.
         degree: Polynomial degree of the constraint fit that ranks the monotonic candidates (seed: 3).
+        low_floor_rad_s: Theta rests while it turns slower than this [rad/s] (typ. 0.05; the ``[motion]`` key of
+            the phases' rest threshold, whose default it is): a rise whose joints move while theta rests, for
+            ``min_rest_s`` or longer before seat-off, is used from theta's onset (:mod:`imupipe.motion.lead`).
+        min_rest_s: The shortest such seated lead [s] (typ. 0.15; the phases' shortest rest, same key).
+        velocity_window_s: Window of the rates' local quadratic fit in that test [s] (typ. 0.2; same key).
     """
 
     reversal_k: float = 4.0
@@ -59,6 +70,9 @@ class GeneratorParams:
     default_std_rad: float = 0.005
     candidates: tuple[str, ...] | None = None
     degree: int = 3
+    low_floor_rad_s: float = PhaseParams.low_floor_rad_s
+    min_rest_s: float = PhaseParams.min_rest_s
+    velocity_window_s: float = PhaseParams.velocity_window_s
 
 
 @dataclass(frozen=True)
@@ -94,11 +108,12 @@ class CandidateScore:
 
 @dataclass(frozen=True)
 class PhaseGenerator:
-    """The generator over one phase: samples ``start_index..end_index`` (inclusive; the phase's monotone core
-    when ``trimmed``), scores of every candidate (the chosen one's over the core), and the chosen theta made
-    monotone (``theta.theta_rad`` has end - start + 1 samples, NaN where the measured theta was NaN).
-    ``trimmed``: the part of the phase cut off after the generator's turn (:mod:`imupipe.motion.trim`), None
-    when the generator is monotone over the whole phase."""
+    """The generator over one phase: samples ``start_index..end_index`` (inclusive; the phase's core when
+    ``trimmed``), scores of every candidate (the chosen one's over the core when a tail was cut, over the whole
+    phase otherwise), and the chosen theta made monotone (``theta.theta_rad`` has end - start + 1 samples, NaN
+    where the measured theta was NaN). ``trimmed``: the part of the phase cut off, after the generator's turn
+    (``part="tail"``, :mod:`imupipe.motion.trim`) or before its onset in a rise whose joints moved while it
+    rested on the seat (``part="lead"``, :mod:`imupipe.motion.lead`); None when the phase is used whole."""
 
     kind: str
     start_index: int
@@ -245,11 +260,10 @@ def choose_generator(
         name = min(good, key=lambda n: (resid[n], -min(sc[n].snr for sc in per_phase)))
     else:
         name, resid = good[0], {}
-    out = []
-    for ph, sc, tr, end in zip(phases, per_phase, trims, ends[name], strict=True):
-        sl = slice(ph.start_index, end + 1)
-        mono = _monotone_with_nan(qa[name][sl], sd[name][sl], sc[name].increasing, p)
-        out.append(PhaseGenerator(ph.kind, ph.start_index, end, sc, mono, tr.get(name)))
+    out = [
+        _phase_generator(name, t, qa_all, q_std, ph, sc, end, tr.get(name), p)
+        for ph, sc, tr, end in zip(phases, per_phase, trims, ends[name], strict=True)
+    ]
     return GeneratorChoice(
         name, tuple(out), {n: float(r) for n, r in resid.items()}, coordinate_weights(name)
     )
@@ -320,12 +334,41 @@ def _combination_choice(
             + text.replace("no coordinate is monotonic enough to be the motion generator: ", "")
             + f" (the most monotone combination of the joints, {formula})"
         )
-    out = []
-    for ph, sc in zip(phases, per_phase, strict=True):
-        sl = slice(ph.start_index, ph.end_index + 1)
-        mono = _monotone_with_nan(theta[sl], sd[sl], sc[COMBINATION].increasing, p)
-        out.append(PhaseGenerator(ph.kind, ph.start_index, ph.end_index, sc, mono))
+    with_theta = {**{n: np.asarray(v, dtype=float) for n, v in q.items()}, COMBINATION: theta}
+    std = {**q_std, COMBINATION: sd}
+    out = [
+        _phase_generator(COMBINATION, t, with_theta, std, ph, sc, ph.end_index, None, p)
+        for ph, sc in zip(phases, per_phase, strict=True)
+    ]
     return GeneratorChoice(COMBINATION, tuple(out), {}, dict(comb.weights))
+
+
+def _phase_generator(
+    name: str,
+    t: np.ndarray,
+    q: Mapping[str, np.ndarray],
+    q_std: Mapping[str, np.ndarray],
+    ph: PhaseLike,
+    scores: dict[str, CandidateScore],
+    end: int,
+    tail: Trim | None,
+    p: GeneratorParams,
+) -> PhaseGenerator:
+    """The generator ``name`` (``q[name]``) over phase ``ph`` up to sample ``end`` (its core's, after a tail
+    ``tail``), from the rise's onset when it has a seated lead (:func:`imupipe.motion.lead.leading_stall`),
+    made monotone."""
+    increasing = scores[name].increasing
+    lead = None
+    if tail is None:
+        limits = LeadParams(
+            p.low_floor_rad_s, p.min_rest_s, p.reversal_k, p.default_std_rad, p.velocity_window_s
+        )
+        lead = leading_stall(name, t, q, q_std, ph, increasing=increasing, params=limits)
+    start = lead.end_index if lead is not None else ph.start_index
+    sd = np.asarray(q_std[name], dtype=float) if name in q_std else np.full(t.size, p.default_std_rad)
+    sl = slice(start, end + 1)
+    mono = _monotone_with_nan(np.asarray(q[name], dtype=float)[sl], sd[sl], increasing, p)
+    return PhaseGenerator(ph.kind, start, end, scores, mono, tail if tail is not None else lead)
 
 
 def combination_formula(weights: Mapping[str, float]) -> str:
