@@ -148,3 +148,26 @@ def match(detected: Any, repetitions: list[dict[str, Any]]) -> list[tuple[Any, A
         )
         for r in repetitions
     ]
+
+
+def run_motion_stage(name: str, seed: int, out: Any, white_deg: float = 0.3) -> tuple[Any, dict, list[dict]]:
+    """The pipeline's motion stage on preset ``name``'s :func:`measured` angles (each joint's std that of the
+    difference of two segments' white noise), writing into ``out``: (the stage result, generator.json,
+    phases.json's phases)."""
+    import json
+
+    from imupipe.config import Config
+    from imupipe.pipeline._04_motion import MotionInputs, run
+
+    case = true_case(name, seed)
+    q, qd = measured(case, seed, white_deg=white_deg)
+    std = {k: np.full(case.time_s.size, np.radians(white_deg) * np.sqrt(2.0)) for k in q}
+
+    class Angles:
+        def available_series(self):  # type: ignore[no-untyped-def]
+            return case.time_s, q, qd, std
+
+    result = run(MotionInputs(Angles()), Config(), out)  # type: ignore[arg-type]
+    gen = json.loads((out / "generator.json").read_text())
+    phases = json.loads((out / "phases.json").read_text())["phases"]
+    return result, gen, phases

@@ -17,9 +17,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from real_tibia import tibia_inclination
-from synth_cases import measured, true_case
+from synth_cases import measured, run_motion_stage, true_case
 
-from imupipe.config import Config
 from imupipe.motion.generator import GeneratorParams, choose_generator
 from imupipe.motion.lead import LeadParams, leading_stall, seat_off_s
 from imupipe.motion.phases import Phase, detect_phases
@@ -244,19 +243,7 @@ def test_real_tibia_rises_have_no_lead():
 def test_the_motion_stage_writes_the_leads(tmp_path: Path):
     """The stage: generator.json per rise ``trimmed`` with part ``lead``, phases.json ``generator_trimmed`` on
     the same transitions (their start and events unchanged), the summary's ``generator_trimmed``."""
-    from imupipe.pipeline._04_motion import MotionInputs, run
-
-    case = true_case("quasi_static", 104)
-    q, qd = measured(case, 104)
-
-    class Angles:
-        def available_series(self):
-            std = {k: np.full(case.time_s.size, SIGMA * np.sqrt(2.0)) for k in q}
-            return case.time_s, q, qd, std
-
-    result = run(MotionInputs(Angles()), Config(), tmp_path)  # type: ignore[arg-type]
-    gen = json.loads((tmp_path / "generator.json").read_text())
-    phases = json.loads((tmp_path / "phases.json").read_text())["phases"]
+    result, gen, phases = run_motion_stage("quasi_static", 104, tmp_path)
     trims = [p["trimmed"] for p in gen["phases"]]
     assert [p.get("generator_trimmed") for p in phases] == trims
     assert [x["part"] if x else None for x in trims] == [

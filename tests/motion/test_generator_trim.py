@@ -17,9 +17,8 @@ import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from synth_cases import measured, true_case
+from synth_cases import measured, run_motion_stage, true_case
 
-from imupipe.config import Config
 from imupipe.errors import MotionGeneratorError
 from imupipe.motion.generator import GeneratorParams, choose_generator
 from imupipe.motion.phases import Phase, detect_phases
@@ -216,19 +215,7 @@ def test_the_trimmed_core_is_monotone_within_the_noise(n, total, over, settle, l
 def test_the_motion_stage_writes_the_trims(tmp_path: Path):
     """The stage: generator.json per phase ``trimmed``, phases.json ``generator_trimmed`` on the same
     transitions, the summary's ``generator_trimmed`` (phase index, kind, interval, size, coordinate)."""
-    from imupipe.pipeline._04_motion import MotionInputs, run
-
-    case = true_case("overshoot", 106)
-    q, qd = measured(case, 106)
-
-    class Angles:
-        def available_series(self):
-            std = {k: np.full(case.time_s.size, SIGMA * np.sqrt(2.0)) for k in q}
-            return case.time_s, q, qd, std
-
-    result = run(MotionInputs(Angles()), Config(), tmp_path)  # type: ignore[arg-type]
-    gen = json.loads((tmp_path / "generator.json").read_text())
-    phases = json.loads((tmp_path / "phases.json").read_text())["phases"]
+    result, gen, phases = run_motion_stage("overshoot", 106, tmp_path)
     assert gen["generator"] == "thigh"
     trims = [p["trimmed"] for p in gen["phases"]]
     assert any(trims) and [p.get("generator_trimmed") for p in phases] == trims
