@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import csv
 import dataclasses
+import functools
 import io
 import json
 import os
@@ -27,7 +28,7 @@ import pandas as pd
 from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
-from imupipe.io.record import SensorRecord
+from imupipe.io.record import PlacedSignals, SensorRecord
 from imupipe.io.timebase import Lines, counters_from_time
 from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
@@ -73,7 +74,8 @@ class MotionRecording:
     Attributes:
         path: The ``*_motion.tsv``.
         channels: Its channels, in column order.
-        data: (N, C) values, NaN where ``n/a``.
+        values: (N,) values of each channel, in column order, NaN where ``n/a`` (the columns as pandas parsed
+            them: no copy into one array).
         sampling_frequency_hz: ``SamplingFrequency`` of ``*_motion.json`` [Hz].
         sidecar: The whole ``*_motion.json``.
         lines: 1-based line of each data row in ``*_motion.tsv`` (``lines[k]``, computed when first asked).
@@ -82,17 +84,30 @@ class MotionRecording:
 
     path: Path
     channels: tuple[MotionChannel, ...]
-    data: np.ndarray
+    values: tuple[np.ndarray, ...]
     sampling_frequency_hz: float
     sidecar: dict[str, object] = field(default_factory=dict)
     lines: Lines = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
     warnings: tuple[str, ...] = ()
 
+    @property
+    def n_rows(self) -> int:
+        """Number of data rows N."""
+        return int(self.values[0].shape[0]) if self.values else 0
+
+    @functools.cached_property
+    def data(self) -> np.ndarray:
+        """(N, C) values, NaN where ``n/a`` (assembled from :attr:`values` when first asked)."""
+        out = np.empty((len(self.values), self.n_rows)).T
+        for j, v in enumerate(self.values):
+            out[:, j] = v
+        return out
+
     def column(self, name: str) -> np.ndarray:
         """(N,) values of the channel called ``name``."""
         for j, ch in enumerate(self.channels):
             if ch.name == name:
-                return self.data[:, j]
+                return self.values[j]
         raise KeyError(name)
 
 
@@ -208,7 +223,7 @@ def read_motion_tsv(path: str | os.PathLike[str]) -> MotionRecording:
     if fast is not None and all(
         d.kind in "fiu" for d in fast.dtypes
     ):  # the dtypes at once: no Series per column
-        values = fast.to_numpy(dtype=np.float64)
+        values = tuple(fast[c].to_numpy(dtype=np.float64) for c in fast.columns)  # pandas' own arrays
         return MotionRecording(p, channels, values, rate, sidecar, LineNumbers(raw, h), tuple(warnings))
     data = raw[h.data_start : h.data_end]
     if not data.endswith(b"\n"):
@@ -241,9 +256,8 @@ def read_motion_tsv(path: str | os.PathLike[str]) -> MotionRecording:
         raise InputFormatError(
             f"{p}: {len(frame)} data rows parsed, {lines.size} lines found (stray characters)"
         )
-    return MotionRecording(
-        p, channels, frame.to_numpy(), rate, sidecar, LineNumbers(raw, h, lines), tuple(warnings)
-    )
+    values = tuple(frame[n].to_numpy(dtype=np.float64) for n in names)
+    return MotionRecording(p, channels, values, rate, sidecar, LineNumbers(raw, h, lines), tuple(warnings))
 
 
 def _scale(ch: MotionChannel, table: dict[str, float], what: str, path: Path) -> float:
@@ -279,9 +293,15 @@ def _group(rec: MotionRecording, channels_path: Path) -> dict[str, dict[str, dic
     return out
 
 
-def read_bids_records(source: str | os.PathLike[str]) -> list[SensorRecord]:
+def read_bids_records(source: str | os.PathLike[str], *, placed: bool = False) -> list[SensorRecord]:
     """One record per tracked point of a Motion-BIDS recording (its ACCEL, GYRO, MAGN and quaternion ORNT
     channels), on the sample axis of ``SamplingFrequency`` (or of the LATENCY channel when there is one).
+
+    Args:
+        source: A ``*_motion.tsv`` or a folder holding one (:func:`find_motion_tsv`).
+        placed: Records for the synchronisation: a tracked point whose rows between its first and last sample
+            are consecutive counters gets its signals on the counter axis
+            (:class:`~imupipe.io.record.PlacedSignals`, one pass per channel) instead of per row.
 
     Raises:
         InputFormatError: As :func:`read_motion_tsv`; an incomplete triad or quaternion (naming the tracked point
@@ -296,25 +316,24 @@ def read_bids_records(source: str | os.PathLike[str]) -> list[SensorRecord]:
         raise InputFormatError(
             f"{channels_path}: no tracked point with ACCEL, GYRO, MAGN or quaternion ORNT channels (x, y, z; quat_w..z)"
         )
-    n = rec.data.shape[0]
+    n = rec.n_rows
     lines = rec.lines
     latency = [j for j, ch in enumerate(rec.channels) if ch.type == "LATENCY"]
     rate = rec.sampling_frequency_hz
     timing: dict[str, float] = {}
     if latency:
-        t = rec.data[:, latency[0]]
+        t = rec.values[latency[0]]
         counter, timing = counters_from_time(path, t, lines, rec.channels[latency[0]].name, rate, float(t[0]))
     else:
         counter = np.arange(n, dtype=np.int64)
     header = {k: str(v) for k, v in rec.sidecar.items() if isinstance(v, str | int | float)}
 
     def point_record(item: tuple[str, dict[str, dict[str, int]]]) -> SensorRecord | None:
-        return _point_record(rec, item[0], item[1], counter, lines, channels_path, header, timing)
+        return _point_record(rec, item[0], item[1], counter, lines, channels_path, header, timing, placed)
 
     # Tracked points in threads (numpy releases the GIL): each alone, as in one thread (:mod:`~imupipe.io.workers`).
-    out = [
-        r for r in map_ordered(point_record, list(groups.items()), n_bytes=rec.data.nbytes) if r is not None
-    ]
+    n_bytes = sum(v.nbytes for v in rec.values)
+    out = [r for r in map_ordered(point_record, list(groups.items()), n_bytes=n_bytes) if r is not None]
     if out and rec.warnings:  # the file's own warnings (a cut last line) go with its first record, once
         out[0] = dataclasses.replace(out[0], warnings=(*rec.warnings, *out[0].warnings))
     if not out:
@@ -331,16 +350,23 @@ def _point_record(
     channels_path: Path,
     header: dict[str, str],
     timing: dict[str, float],
+    placed: bool,
 ) -> SensorRecord | None:
-    """One tracked point's record (None when every row of its channels is n/a)."""
-    path, n = rec.path, rec.data.shape[0]
+    """One tracked point's record (None when every row of its channels is n/a); its signals on the counter axis
+    (``placed`` asked and its rows consecutive counters) or per row."""
+    path, n, values = rec.path, rec.n_rows, rec.values
     columns = [j for comps in streams.values() for j in comps.values()]
-    empty = np.isnan(rec.data[:, columns[0]])
+    empty = np.isnan(values[columns[0]])
     for j in columns[1:]:
-        empty &= np.isnan(rec.data[:, j])
+        empty &= np.isnan(values[j])
     if empty.all():
         return None
     present = np.flatnonzero(~empty)
+    r0, r1 = int(present[0]), int(present[-1]) + 1
+    # Placed: rows r0..r1-1 are counters counter[r0]..counter[r1-1] (counters increase: consecutive iff the
+    # span matches), block row i = file row r0 + i; else block row i = file row present[i].
+    on_axis = placed and int(counter[r1 - 1]) - int(counter[r0]) == r1 - 1 - r0
+    rows: slice | np.ndarray = slice(r0, r1) if on_axis else slice(0, n) if present.size == n else present
     blocks: dict[str, np.ndarray] = {}
     for stream, comps in streams.items():
         want = _QUAT if stream == "Quat" else _AXES
@@ -349,9 +375,7 @@ def _point_record(
             raise InputFormatError(
                 f"{channels_path}: tracked point {point}: {stream} channels lack component(s) {', '.join(missing)}"
             )
-        block = np.empty((present.size, len(want)))  # one gather per channel (columns are contiguous)
-        for k, c in enumerate(want):
-            block[:, k] = rec.data[:, comps[c]] if present.size == n else rec.data[present, comps[c]]
+        scale = 1.0
         if stream != "Quat":
             ch = rec.channels[comps["x"]]
             if stream == "Mag":
@@ -362,11 +386,18 @@ def _point_record(
                 )
             else:
                 scale = _scale(ch, _ACC_UNITS if stream == "Acc" else _GYR_UNITS, ch.type, channels_path)
-            block *= scale
+        size = r1 - r0 if on_axis else present.size
+        block = np.empty((size, len(want)))  # one pass per channel: gathered (or sliced) and scaled
+        for k, c in enumerate(want):
+            column = values[comps[c]][rows]
+            if stream == "Quat":
+                block[:, k] = column
+            else:
+                np.multiply(column, scale, out=block[:, k])
         blocks[stream] = block
 
     def line_of(row: int) -> int:
-        return lines[int(present[row])]
+        return lines[r0 + row if on_axis else int(present[row])]
 
     quat = blocks.pop("Quat", None)
     bad = unit_quaternion_check(
@@ -379,21 +410,28 @@ def _point_record(
         path, blocks, quat, bad, line_of, who=f"tracked point {point}: ", labels=labels
     )
     names = tuple(rec.channels[j].name for s in streams.values() for j in s.values())
+    signals = {"Acc": blocks.get("Acc"), "Gyr": blocks.get("Gyr"), "Mag": blocks.get("Mag"), "Quat": quat}
+    kept = counter[present]
+    on: PlacedSignals | None = None
+    if on_axis:  # masked rows as rows of the record (its present rows), as the per-row form gives them
+        masked_rows = np.searchsorted(present, r0 + masked_rows).astype(np.intp)
+        on = PlacedSignals(int(counter[r0]), signals["Acc"], signals["Gyr"], signals["Mag"], signals["Quat"])
+        signals = dict.fromkeys(signals)
     return SensorRecord(
         path=str(path),
         device_id=_NOT_IN_NAME.sub("_", point).strip("_") or "point",
-        counter_raw=counter[present],
-        counter=counter[present],
+        counter_raw=kept,
+        counter=kept,
         columns=names,
         data={},
         rate_hz=rec.sampling_frequency_hz,
         header=dict(header),
         header_layout="bids",
         delimiter="\t",
-        acc_in_sensor_mps2=blocks.get("Acc"),
-        gyr_in_sensor_rad_s=blocks.get("Gyr"),
-        mag_in_sensor_au=blocks.get("Mag"),
-        global_from_sensor_quat_wxyz=quat,
+        acc_in_sensor_mps2=signals["Acc"],
+        gyr_in_sensor_rad_s=signals["Gyr"],
+        mag_in_sensor_au=signals["Mag"],
+        global_from_sensor_quat_wxyz=signals["Quat"],
         orientation_source="Quat" if quat is not None else None,
         warnings=tuple(warnings),
         device_id_source="tracked point",
@@ -401,4 +439,5 @@ def _point_record(
         rate_source="sidecar",
         timing=timing,
         masked_rows=masked_rows,
+        placed=on,
     )

@@ -23,6 +23,35 @@ def _no_rows() -> np.ndarray:
 
 
 @dataclass(frozen=True)
+class PlacedSignals:
+    """A record's signals already on its counter axis, for the synchronisation to crop instead of gathering rows.
+
+    A reader whose data rows are consecutive counters (a table's or a Motion-BIDS recording's rows, one per
+    sample instant, a sensor's missing samples being empty rows) has them there at the cost of one pass per
+    column: row ``i`` holds counter ``first_counter + i``, NaN where the record has no row (an empty row) or the
+    row is masked. Gathering the record's rows and placing them again on the trial's axis would be two passes.
+
+    Attributes:
+        first_counter: Counter of row 0 (the record's ``counter[0]``, on the record's own axis).
+        acc_in_sensor_mps2: (M, 3) [m/s^2] or None; M = ``counter[-1] - counter[0] + 1``.
+        gyr_in_sensor_rad_s: (M, 3) [rad/s] or None.
+        mag_in_sensor_au: (M, 3) [a.u.] or None.
+        global_from_sensor_quat_wxyz: (M, 4) scalar first, or None.
+    """
+
+    first_counter: int
+    acc_in_sensor_mps2: np.ndarray | None = None
+    gyr_in_sensor_rad_s: np.ndarray | None = None
+    mag_in_sensor_au: np.ndarray | None = None
+    global_from_sensor_quat_wxyz: np.ndarray | None = None
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the placed signals."""
+        return sum(a.nbytes for a in (getattr(self, name) for name in SIGNALS) if a is not None)
+
+
+@dataclass(frozen=True)
 class SensorRecord:
     """The content of one sensor's recording, as in the file.
 
@@ -59,6 +88,10 @@ class SensorRecord:
             not a rotation): their signals are NaN, and the trial treats them as absent samples.
         sample_time_fine_hz: Ticks per second of ``SampleTimeFine`` [Hz]: 10,000 in MT Manager exports (0.1 ms),
             1,000,000 in Movella DOT exports (us).
+        placed: The signals on the counter axis (:class:`PlacedSignals`) instead of per row: set only by the
+            table and Motion-BIDS readers asked for records to synchronise (``placed=True``, as
+            :func:`imupipe.io.recording.read_recording` does) when the rows are consecutive counters; the four
+            signal fields above are then None. None otherwise.
     """
 
     path: str
@@ -84,6 +117,7 @@ class SensorRecord:
     timing: dict[str, float] = field(default_factory=dict)
     masked_rows: np.ndarray = field(default_factory=_no_rows)
     sample_time_fine_hz: float = 10_000.0
+    placed: PlacedSignals | None = None
 
     @property
     def n_rows(self) -> int:
@@ -99,12 +133,15 @@ class SensorRecord:
 def without_masked_rows(rec: SensorRecord) -> SensorRecord:
     """The record without its masked rows (counter and signals), so that they become gaps like dropped packets.
 
-    ``data`` (the columns as in the file) is kept whole. The same record when nothing is masked.
+    ``data`` (the columns as in the file) is kept whole; so are ``placed`` signals (their masked rows are NaN
+    already). The same record when nothing is masked.
     """
     if rec.masked_rows.size == 0:
         return rec
     keep = np.ones(rec.n_rows, dtype=bool)
     keep[rec.masked_rows] = False
+    if rec.placed is not None:
+        return dataclasses.replace(rec, counter_raw=rec.counter_raw[keep], counter=rec.counter[keep])
     kept: dict[str, np.ndarray | None] = {}
     for name in SIGNALS:
         values = getattr(rec, name)

@@ -90,9 +90,9 @@ def read_recording(
     if kind == "table":
         if table is None or not table.sensors:
             raise InputFormatError('input.table.sensors: format = "table" needs each sensor\'s columns')
-        records = read_table(Path(source), table, rate_hz=rate_hz)
+        records = read_table(Path(source), table, rate_hz=rate_hz, placed=True)
     else:
-        records = read_bids_records(source)
+        records = read_bids_records(source, placed=True)
     return select_and_synchronise(
         records,
         rate_hz=rate_hz,

@@ -20,7 +20,7 @@ from imupipe.io.streams import SensorGapReport, SyncedSensor
 from imupipe.rotations import rotation_from_wxyz, wxyz_from_rotation
 
 if TYPE_CHECKING:
-    from imupipe.io.record import SensorRecord
+    from imupipe.io.record import PlacedSignals, SensorRecord
 
 __all__ = [
     "SIGNALS",
@@ -139,7 +139,12 @@ def synced_sensor(
     rec: SensorRecord, counter: np.ndarray, lo: int, hi: int, max_interp_gap: int
 ) -> SyncedSensor:
     """One sensor's signals on the common span ``lo..hi`` (counters on the trial's axis, from
-    :func:`align_counters`)."""
+    :func:`align_counters`).
+
+    A record with :attr:`~imupipe.io.record.SensorRecord.placed` signals is cropped (its absent rows set to NaN),
+    not gathered: the same values."""
+    if rec.placed is not None:
+        return _placed_sensor(rec, rec.placed, counter, lo, hi, max_interp_gap)
     n = hi - lo + 1
     i0, i1 = int(np.searchsorted(counter, lo)), int(np.searchsorted(counter, hi, side="right"))
     first = int(counter[0])
@@ -170,6 +175,45 @@ def synced_sensor(
             placed = values.take(source, axis=0)
             placed[absent] = np.nan
             signals[name] = placed
+    return SyncedSensor(
+        device_id=rec.device_id,
+        valid=valid,
+        interpolated=fill[crop].copy(),
+        acc_in_sensor_mps2=signals["acc_in_sensor_mps2"],
+        gyr_in_sensor_rad_s=signals["gyr_in_sensor_rad_s"],
+        mag_in_sensor_au=signals["mag_in_sensor_au"],
+        global_from_sensor_quat_wxyz=signals["global_from_sensor_quat_wxyz"],
+    )
+
+
+def _placed_sensor(
+    rec: SensorRecord, placed: PlacedSignals, counter: np.ndarray, lo: int, hi: int, max_interp_gap: int
+) -> SyncedSensor:
+    """:func:`synced_sensor` of a record whose signals are on its counter axis: the span's rows are a slice of
+    them, absent rows (no row in the file, masked) NaN, short gaps interpolated as for rows."""
+    first = int(counter[0])
+    row0 = placed.first_counter + first - int(rec.counter[0])  # counter of placed row 0 on the trial's axis
+    fill = _short_gaps(counter, max_interp_gap)
+    present = np.zeros(fill.size, dtype=bool)
+    present[counter - first] = True
+    crop = slice(lo - first, hi - first + 1)
+    valid = present[crop].copy()
+    interpolating = bool(fill[crop].any())
+    absent = not valid.all()
+    signals: dict[str, np.ndarray | None] = {}
+    for name in SIGNALS:
+        values = getattr(placed, name)
+        if values is None:
+            signals[name] = None
+        elif interpolating:
+            full = values[first - row0 : first - row0 + fill.size].copy()
+            full[~present] = np.nan
+            signals[name] = _interpolate(full, present, fill, quat=name.endswith("quat_wxyz"))[crop]
+        else:
+            span = values[lo - row0 : hi - row0 + 1]
+            if absent:
+                span[~valid] = np.nan  # NaN as the gather of rows writes it (an empty row's may carry a sign)
+            signals[name] = span
     return SyncedSensor(
         device_id=rec.device_id,
         valid=valid,

@@ -22,7 +22,7 @@ import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
-from imupipe.io.record import SensorRecord
+from imupipe.io.record import PlacedSignals, SensorRecord
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
 from imupipe.io.workers import map_ordered
@@ -222,19 +222,21 @@ def _triad(
     cols: tuple[str, ...],
     sign: tuple[float, ...],
     scale: float,
-    rows: np.ndarray | None,
+    rows: np.ndarray | slice,
 ) -> np.ndarray | None:
-    """(N, k) block of the columns at ``rows`` (None: all), each times its sign and the unit's scale: one gather and
-    one in-place product per column."""
+    """(N, k) block of the columns at ``rows`` (row indices, or a slice), each times its sign and the unit's
+    scale: one pass per column (gathered or sliced, times the factor, into the block)."""
     if not cols:
         return None
-    n = values[cols[0]].shape[0] if rows is None else rows.size
-    out = np.empty((n, len(cols)))
+    first = values[cols[0]][rows]
+    out = np.empty((first.shape[0], len(cols)))
     for j, c in enumerate(cols):
-        out[:, j] = values[c] if rows is None else values[c][rows]
+        column = first if j == 0 else values[c][rows]
         factor = float(sign[j]) * scale
         if factor != 1.0:
-            out[:, j] *= factor
+            np.multiply(column, factor, out=out[:, j])
+        else:
+            out[:, j] = column
     return out
 
 
@@ -247,7 +249,10 @@ def _record(
     rate_source: str | None,
     timing: dict[str, float],
     file_warnings: tuple[str, ...],
+    placed: bool,
 ) -> SensorRecord:
+    """One sensor's record; its signals on the counter axis (``placed`` asked and its rows, from its first to its
+    last sample, consecutive counters) or per row."""
     p, values = parsed.path, parsed.values
     empty = np.isnan(values[s.columns()[0]])
     for c in s.columns()[1:]:
@@ -257,19 +262,25 @@ def _record(
             f"{p}: sensor {s.name}: every row of its columns ({', '.join(s.columns())}) is empty"
         )
     present = np.flatnonzero(~empty) if empty.any() else None  # None: every row
+    r0 = int(present[0]) if present is not None else 0
+    r1 = int(present[-1]) + 1 if present is not None else empty.size
+    # Placed: block row i = file row r0 + i (counters increase: consecutive iff the span matches); else block row
+    # i = file row present[i].
+    on_axis = placed and int(counter[r1 - 1]) - int(counter[r0]) == r1 - 1 - r0
+    rows: np.ndarray | slice = slice(r0, r1) if on_axis or present is None else present
     blocks: dict[str, np.ndarray] = {}
     for name, triad in (
-        ("Acc", _triad(values, s.acc, s.acc_sign, ACC_UNITS[layout.acc_unit], present)),
-        ("Gyr", _triad(values, s.gyr, s.gyr_sign, GYR_UNITS[layout.gyr_unit], present)),
-        ("Mag", _triad(values, s.mag, s.mag_sign, MAG_UNITS[layout.mag_unit], present)),
+        ("Acc", _triad(values, s.acc, s.acc_sign, ACC_UNITS[layout.acc_unit], rows)),
+        ("Gyr", _triad(values, s.gyr, s.gyr_sign, GYR_UNITS[layout.gyr_unit], rows)),
+        ("Mag", _triad(values, s.mag, s.mag_sign, MAG_UNITS[layout.mag_unit], rows)),
     ):
         if triad is not None:
             blocks[name] = triad
 
     def line_of(row: int) -> int:
-        return parsed.lines[int(present[row]) if present is not None else row]
+        return parsed.lines[r0 + row if on_axis or present is None else int(present[row])]
 
-    quat = _triad(values, s.quat_wxyz, (1.0, 1.0, 1.0, 1.0), 1.0, present) if s.quat_wxyz else None
+    quat = _triad(values, s.quat_wxyz, (1.0, 1.0, 1.0, 1.0), 1.0, rows) if s.quat_wxyz else None
     bad = unit_quaternion_check(
         quat,
         lambda row: f"{p}: line {line_of(row)}",
@@ -281,6 +292,13 @@ def _record(
     )
     clock = layout.time_column or layout.counter_column
     kept = counter if present is None else counter[present]
+    signals = {"Acc": blocks.get("Acc"), "Gyr": blocks.get("Gyr"), "Mag": blocks.get("Mag"), "Quat": quat}
+    on: PlacedSignals | None = None
+    if on_axis:
+        if present is not None:  # masked rows as rows of the record (its present rows)
+            masked_rows = np.searchsorted(present, r0 + masked_rows).astype(np.intp)
+        on = PlacedSignals(int(counter[r0]), signals["Acc"], signals["Gyr"], signals["Mag"], signals["Quat"])
+        signals = dict.fromkeys(signals)
     return SensorRecord(
         path=str(p),
         device_id=s.name,
@@ -292,10 +310,10 @@ def _record(
         header={},
         header_layout="table",
         delimiter=parsed.delimiter,
-        acc_in_sensor_mps2=blocks.get("Acc"),
-        gyr_in_sensor_rad_s=blocks.get("Gyr"),
-        mag_in_sensor_au=blocks.get("Mag"),
-        global_from_sensor_quat_wxyz=quat,
+        acc_in_sensor_mps2=signals["Acc"],
+        gyr_in_sensor_rad_s=signals["Gyr"],
+        mag_in_sensor_au=signals["Mag"],
+        global_from_sensor_quat_wxyz=signals["Quat"],
         orientation_source="Quat" if quat is not None else None,
         warnings=(*file_warnings, *warnings),
         device_id_source="table",
@@ -303,10 +321,13 @@ def _record(
         rate_source=rate_source,
         timing=timing,
         masked_rows=masked_rows,
+        placed=on,
     )
 
 
-def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = None) -> list[SensorRecord]:
+def read_table(
+    source: Path, layout: TableLayout, *, rate_hz: float | None = None, placed: bool = False
+) -> list[SensorRecord]:
     """One :class:`SensorRecord` per sensor of ``layout``, on one counter axis shared by every file.
 
     Args:
@@ -314,6 +335,9 @@ def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = Non
         layout: Columns, units, signs, delimiter, decimal mark, time or counter column.
         rate_hz: Sample rate [Hz]; None: measured on the time column (``rate_source`` ``"time column"``, with
             ``timing`` ``jitter_rms_s`` / ``jitter_max_s``); required with a counter column.
+        placed: Records for the synchronisation: a sensor whose rows between its first and last sample are
+            consecutive counters gets its signals on the counter axis (:class:`~imupipe.io.record.PlacedSignals`,
+            one pass per column) instead of per row.
 
     Raises:
         InputFormatError: A bad layout (:func:`validate_layout`), a missing file or column (naming the file, the
@@ -371,6 +395,7 @@ def read_table(source: Path, layout: TableLayout, *, rate_hz: float | None = Non
             rate_source,
             timings[job[0]],
             parsed[job[0]].warnings if job[1] == 0 else (),
+            placed,
         ),
         jobs,
         n_bytes=sum(v.nbytes for t in parsed.values() for v in t.values.values()),

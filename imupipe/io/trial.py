@@ -157,6 +157,8 @@ def _by_device(records: Sequence[SensorRecord]) -> dict[str, SensorRecord]:
 
 def _record_bytes(rec: SensorRecord) -> int:
     """The bytes of a record's streams (what placing it on the common time base reads and writes)."""
+    if rec.placed is not None:
+        return rec.placed.nbytes
     arrays = (
         rec.acc_in_sensor_mps2,
         rec.gyr_in_sensor_rad_s,
