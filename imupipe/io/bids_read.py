@@ -28,7 +28,7 @@ import pandas as pd
 from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
-from imupipe.io.record import PlacedSignals, SensorRecord
+from imupipe.io.record import PlacedSignals, SensorRecord, signal_blocks
 from imupipe.io.timebase import Lines, counters_from_time
 from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
@@ -367,14 +367,17 @@ def _point_record(
     # span matches), block row i = file row r0 + i; else block row i = file row present[i].
     on_axis = placed and int(counter[r1 - 1]) - int(counter[r0]) == r1 - 1 - r0
     rows: slice | np.ndarray = slice(r0, r1) if on_axis else slice(0, n) if present.size == n else present
-    blocks: dict[str, np.ndarray] = {}
     for stream, comps in streams.items():
-        want = _QUAT if stream == "Quat" else _AXES
-        missing = [c for c in want if c not in comps]
+        missing = [c for c in (_QUAT if stream == "Quat" else _AXES) if c not in comps]
         if missing:
             raise InputFormatError(
                 f"{channels_path}: tracked point {point}: {stream} channels lack component(s) {', '.join(missing)}"
             )
+    size = r1 - r0 if on_axis else present.size
+    store = signal_blocks(size, [len(comps) for comps in streams.values()])
+    blocks: dict[str, np.ndarray] = {}
+    for block, (stream, comps) in zip(store, streams.items(), strict=True):
+        want = _QUAT if stream == "Quat" else _AXES
         scale = 1.0
         if stream != "Quat":
             ch = rec.channels[comps["x"]]
@@ -386,9 +389,7 @@ def _point_record(
                 )
             else:
                 scale = _scale(ch, _ACC_UNITS if stream == "Acc" else _GYR_UNITS, ch.type, channels_path)
-        size = r1 - r0 if on_axis else present.size
-        block = np.empty((size, len(want)))  # one pass per channel: gathered (or sliced) and scaled
-        for k, c in enumerate(want):
+        for k, c in enumerate(want):  # one pass per channel: gathered (or sliced) and scaled
             column = values[comps[c]][rows]
             if stream == "Quat":
                 block[:, k] = column

@@ -22,7 +22,7 @@ import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
-from imupipe.io.record import PlacedSignals, SensorRecord
+from imupipe.io.record import PlacedSignals, SensorRecord, signal_blocks
 from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
 from imupipe.io.workers import map_ordered
@@ -218,20 +218,17 @@ def _parse(p: Path, layout: TableLayout, wanted: list[str]) -> _Parsed:
 
 
 def _triad(
+    out: np.ndarray,
     values: dict[str, np.ndarray],
     cols: tuple[str, ...],
     sign: tuple[float, ...],
     scale: float,
     rows: np.ndarray | slice,
-) -> np.ndarray | None:
-    """(N, k) block of the columns at ``rows`` (row indices, or a slice), each times its sign and the unit's
-    scale: one pass per column (gathered or sliced, times the factor, into the block)."""
-    if not cols:
-        return None
-    first = values[cols[0]][rows]
-    out = np.empty((first.shape[0], len(cols)))
+) -> np.ndarray:
+    """``out`` (N, k) filled with the columns at ``rows`` (row indices, or a slice), each times its sign and the
+    unit's scale: one pass per column (gathered or sliced, times the factor, into the block)."""
     for j, c in enumerate(cols):
-        column = first if j == 0 else values[c][rows]
+        column = values[c][rows]
         factor = float(sign[j]) * scale
         if factor != 1.0:
             np.multiply(column, factor, out=out[:, j])
@@ -268,19 +265,27 @@ def _record(
     # i = file row present[i].
     on_axis = placed and int(counter[r1 - 1]) - int(counter[r0]) == r1 - 1 - r0
     rows: np.ndarray | slice = slice(r0, r1) if on_axis or present is None else present
-    blocks: dict[str, np.ndarray] = {}
-    for name, triad in (
-        ("Acc", _triad(values, s.acc, s.acc_sign, ACC_UNITS[layout.acc_unit], rows)),
-        ("Gyr", _triad(values, s.gyr, s.gyr_sign, GYR_UNITS[layout.gyr_unit], rows)),
-        ("Mag", _triad(values, s.mag, s.mag_sign, MAG_UNITS[layout.mag_unit], rows)),
-    ):
-        if triad is not None:
-            blocks[name] = triad
+    streams = [
+        (name, cols, sign, scale)
+        for name, cols, sign, scale in (
+            ("Acc", s.acc, s.acc_sign, ACC_UNITS[layout.acc_unit]),
+            ("Gyr", s.gyr, s.gyr_sign, GYR_UNITS[layout.gyr_unit]),
+            ("Mag", s.mag, s.mag_sign, MAG_UNITS[layout.mag_unit]),
+            ("Quat", s.quat_wxyz, (1.0, 1.0, 1.0, 1.0), 1.0),
+        )
+        if cols
+    ]
+    size = r1 - r0 if on_axis or present is None else present.size
+    store = signal_blocks(size, [len(cols) for _, cols, _, _ in streams])
+    blocks = {
+        name: _triad(out, values, cols, sign, scale, rows)
+        for out, (name, cols, sign, scale) in zip(store, streams, strict=True)
+    }
 
     def line_of(row: int) -> int:
         return parsed.lines[r0 + row if on_axis or present is None else int(present[row])]
 
-    quat = _triad(values, s.quat_wxyz, (1.0, 1.0, 1.0, 1.0), 1.0, rows) if s.quat_wxyz else None
+    quat = blocks.pop("Quat", None)
     bad = unit_quaternion_check(
         quat,
         lambda row: f"{p}: line {line_of(row)}",
