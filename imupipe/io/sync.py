@@ -199,7 +199,7 @@ def _placed_sensor(
     crop = slice(lo - first, hi - first + 1)
     valid = present[crop].copy()
     interpolating = bool(fill[crop].any())
-    absent = not valid.all()
+    absent = np.flatnonzero(~valid)  # rows set to NaN one by one: a few hundred of 60,000, not a mask pass each
     signals: dict[str, np.ndarray | None] = {}
     for name in SIGNALS:
         values = getattr(placed, name)
@@ -211,8 +211,8 @@ def _placed_sensor(
             signals[name] = _interpolate(full, present, fill, quat=name.endswith("quat_wxyz"))[crop]
         else:
             span = values[lo - row0 : hi - row0 + 1]
-            if absent:
-                span[~valid] = np.nan  # NaN as the gather of rows writes it (an empty row's may carry a sign)
+            if absent.size:
+                span[absent] = np.nan  # NaN as the gather of rows writes it (an empty row's may carry a sign)
             signals[name] = span
     return SyncedSensor(
         device_id=rec.device_id,
