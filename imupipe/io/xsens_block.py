@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from imupipe.errors import InputFormatError, XsensFormatError
+from imupipe.io.record import signal_blocks
 from imupipe.io.workers import beside
 from imupipe.io.xsens_columns import COLUMN_GROUPS
 from imupipe.io.xsens_header import DELIMITER_NAMES, ExportHeader, FileBytes
@@ -97,11 +98,10 @@ def read_with_arrow(
         return None  # the precise path names the line and column
     blocks: dict[str, np.ndarray] = {}
     columns: dict[str, np.ndarray] = {}
-    for group, members in COLUMN_GROUPS.items():
-        if members[0] not in h.names:
-            continue
-        block = np.empty((table.num_rows, len(members)))  # filled chunk by chunk: one copy, no stacking
-        for j, member in enumerate(members):
+    groups = [(group, members) for group, members in COLUMN_GROUPS.items() if members[0] in h.names]
+    store = signal_blocks(table.num_rows, [len(members) for _, members in groups])  # one buffer: huge pages
+    for block, (group, members) in zip(store, groups, strict=True):
+        for j, member in enumerate(members):  # filled chunk by chunk: one copy, no stacking
             row = 0
             for chunk in table.column(member).chunks:
                 block[row : row + len(chunk), j] = chunk.to_numpy(zero_copy_only=False)
