@@ -23,15 +23,30 @@ def _no_rows() -> np.ndarray:
     return np.zeros(0, dtype=np.intp)
 
 
+#: Size of a transparent huge page [bytes] (x86-64, arm64 with 4 kB pages).
+_HUGE_PAGE_BYTES = 2 << 20
+#: numpy asks the kernel for transparent huge pages (``madvise``) for an allocation from this size [bytes].
+_HUGE_BUFFER_BYTES = 4 << 20
+
+
 def signal_blocks(n_rows: int, widths: Sequence[int]) -> list[np.ndarray]:
     """Uninitialised (n_rows, k) float blocks, one per width ``k``, each C-contiguous, carved from one buffer.
 
-    One allocation per sensor instead of one per stream: numpy asks the kernel for transparent huge pages from
-    4 MiB on (``madvise``), so a 10-minute 100 Hz sensor's 13 columns (6 MB) take ~500 page faults instead of
-    ~1,500 (each ~1-3 us on a shared virtual machine: the page faults were most of the cost of building the
-    blocks). The blocks share the buffer's lifetime.
+    The page faults of fresh memory were most of the cost of building a reader's blocks (~3 us per 4 kB page on a
+    shared virtual machine). One allocation per sensor instead of one per stream is large enough for numpy to ask
+    for transparent huge pages (from 4 MiB on), and it is started on a 2 MiB boundary (2 MiB of address space more,
+    never touched) so that huge pages cover it whole, not only those that happen to fall inside it: the Motion-BIDS
+    bench file's 4 tracked points (6 MB each) took 6,646 page faults with a block per stream, 3,696 with one
+    buffer, ~2,200 aligned (the Motion-BIDS read's CPU ratio to pandas, one thread, 0.82 -> 0.87-0.89). At most the buffer's last
+    huge page is resident beyond its data. The blocks share the buffer's lifetime.
     """
-    buffer = np.empty(n_rows * sum(widths))
+    size = n_rows * sum(widths)
+    if size * 8 >= _HUGE_BUFFER_BYTES:
+        padded = np.empty(size + _HUGE_PAGE_BYTES // 8)
+        start = (-padded.ctypes.data % _HUGE_PAGE_BYTES) // 8
+        buffer = padded[start : start + size]
+    else:
+        buffer = np.empty(size)
     out, offset = [], 0
     for k in widths:
         out.append(buffer[offset : offset + n_rows * k].reshape(n_rows, k))

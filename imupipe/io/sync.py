@@ -199,7 +199,9 @@ def _placed_sensor(
     crop = slice(lo - first, hi - first + 1)
     valid = present[crop].copy()
     interpolating = bool(fill[crop].any())
-    absent = np.flatnonzero(~valid)  # rows set to NaN one by one: a few hundred of 60,000, not a mask pass each
+    absent = np.flatnonzero(
+        ~valid
+    )  # rows set to NaN one by one: a few hundred of 60,000, not a mask pass each
     signals: dict[str, np.ndarray | None] = {}
     for name in SIGNALS:
         values = getattr(placed, name)

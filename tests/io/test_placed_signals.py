@@ -248,6 +248,21 @@ def test_signal_blocks_are_disjoint_contiguous_views_of_one_buffer():
     assert signal_blocks(0, [3])[0].shape == (0, 3)
 
 
+def test_a_large_buffer_starts_on_a_huge_page():
+    """From 4 MiB on (numpy's huge-page threshold) the buffer starts on a 2 MiB boundary, its blocks in order and
+    disjoint; the padding is only address space."""
+    n = 60_000
+    blocks = signal_blocks(n, [3, 3, 3, 4])
+    assert blocks[0].ctypes.data % (2 << 20) == 0
+    for a, b in zip(blocks, blocks[1:], strict=False):
+        assert b.ctypes.data == a.ctypes.data + a.nbytes
+    for k, block in enumerate(blocks):
+        block[:] = k
+    assert [float(b.min()) for b in blocks] == [float(b.max()) for b in blocks] == [0.0, 1.0, 2.0, 3.0]
+    small = signal_blocks(100, [3])[0]
+    assert small.shape == (100, 3) and small.base.nbytes == 100 * 3 * 8
+
+
 @pytest.mark.parametrize("newline", ["\n", "\r\n"])
 def test_table_after_a_preamble_reads_every_row_once(tmp_path, newline):
     """The file is opened at its data block (not parsed with skiprows): the first and last rows are read once,
