@@ -143,16 +143,41 @@ def synced_sensor(
 
     A record with :attr:`~imupipe.io.record.SensorRecord.placed` signals is cropped (its absent rows set to NaN),
     not gathered: the same values."""
-    if rec.placed is not None:
-        return _placed_sensor(rec, rec.placed, counter, lo, hi, max_interp_gap)
-    n = hi - lo + 1
-    i0, i1 = int(np.searchsorted(counter, lo)), int(np.searchsorted(counter, hi, side="right"))
     first = int(counter[0])
     fill = _short_gaps(counter, max_interp_gap)
     present = np.zeros(fill.size, dtype=bool)
     present[counter - first] = True
     crop = slice(lo - first, hi - first + 1)
     valid = present[crop].copy()
+    if rec.placed is not None:
+        signals = _cropped(rec, rec.placed, counter, lo, hi, fill, present, valid)
+    else:
+        signals = _gathered(rec, counter, lo, hi, fill, present, valid)
+    return SyncedSensor(
+        device_id=rec.device_id,
+        valid=valid,
+        interpolated=fill[crop].copy(),
+        acc_in_sensor_mps2=signals["acc_in_sensor_mps2"],
+        gyr_in_sensor_rad_s=signals["gyr_in_sensor_rad_s"],
+        mag_in_sensor_au=signals["mag_in_sensor_au"],
+        global_from_sensor_quat_wxyz=signals["global_from_sensor_quat_wxyz"],
+    )
+
+
+def _gathered(
+    rec: SensorRecord,
+    counter: np.ndarray,
+    lo: int,
+    hi: int,
+    fill: np.ndarray,
+    present: np.ndarray,
+    valid: np.ndarray,
+) -> dict[str, np.ndarray | None]:
+    """The span's rows of a record's per-row signals (``fill``, ``present``: on the record's counters from
+    ``counter[0]``; ``valid``: on the span)."""
+    n, first = hi - lo + 1, int(counter[0])
+    i0, i1 = int(np.searchsorted(counter, lo)), int(np.searchsorted(counter, hi, side="right"))
+    crop = slice(lo - first, hi - first + 1)
     contiguous = i1 - i0 == n  # every counter of the common span present: use the rows themselves
     interpolating = not contiguous and bool(fill.any())
     if not contiguous and not interpolating:
@@ -175,33 +200,26 @@ def synced_sensor(
             placed = values.take(source, axis=0)
             placed[absent] = np.nan
             signals[name] = placed
-    return SyncedSensor(
-        device_id=rec.device_id,
-        valid=valid,
-        interpolated=fill[crop].copy(),
-        acc_in_sensor_mps2=signals["acc_in_sensor_mps2"],
-        gyr_in_sensor_rad_s=signals["gyr_in_sensor_rad_s"],
-        mag_in_sensor_au=signals["mag_in_sensor_au"],
-        global_from_sensor_quat_wxyz=signals["global_from_sensor_quat_wxyz"],
-    )
+    return signals
 
 
-def _placed_sensor(
-    rec: SensorRecord, placed: PlacedSignals, counter: np.ndarray, lo: int, hi: int, max_interp_gap: int
-) -> SyncedSensor:
-    """:func:`synced_sensor` of a record whose signals are on its counter axis: the span's rows are a slice of
-    them, absent rows (no row in the file, masked) NaN, short gaps interpolated as for rows."""
+def _cropped(
+    rec: SensorRecord,
+    placed: PlacedSignals,
+    counter: np.ndarray,
+    lo: int,
+    hi: int,
+    fill: np.ndarray,
+    present: np.ndarray,
+    valid: np.ndarray,
+) -> dict[str, np.ndarray | None]:
+    """The span of signals on the record's counter axis: a slice of them, absent rows (no row in the file,
+    masked) NaN, short gaps interpolated as for rows."""
     first = int(counter[0])
     row0 = placed.first_counter + first - int(rec.counter[0])  # counter of placed row 0 on the trial's axis
-    fill = _short_gaps(counter, max_interp_gap)
-    present = np.zeros(fill.size, dtype=bool)
-    present[counter - first] = True
     crop = slice(lo - first, hi - first + 1)
-    valid = present[crop].copy()
     interpolating = bool(fill[crop].any())
-    absent = np.flatnonzero(
-        ~valid
-    )  # rows set to NaN one by one: a few hundred of 60,000, not a mask pass each
+    absent = np.flatnonzero(~valid)  # set to NaN by index: a few hundred rows of 60,000, not a mask pass each
     signals: dict[str, np.ndarray | None] = {}
     for name in SIGNALS:
         values = getattr(placed, name)
@@ -216,12 +234,4 @@ def _placed_sensor(
             if absent.size:
                 span[absent] = np.nan  # NaN as the gather of rows writes it (an empty row's may carry a sign)
             signals[name] = span
-    return SyncedSensor(
-        device_id=rec.device_id,
-        valid=valid,
-        interpolated=fill[crop].copy(),
-        acc_in_sensor_mps2=signals["acc_in_sensor_mps2"],
-        gyr_in_sensor_rad_s=signals["gyr_in_sensor_rad_s"],
-        mag_in_sensor_au=signals["mag_in_sensor_au"],
-        global_from_sensor_quat_wxyz=signals["global_from_sensor_quat_wxyz"],
-    )
+    return signals
