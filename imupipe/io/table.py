@@ -23,7 +23,15 @@ import pandas as pd
 from imupipe.errors import InputFormatError, XsensFormatError
 from imupipe.io.plausible import mask_record, unit_quaternion_check
 from imupipe.io.record import PlacedSignals, SensorRecord, signal_blocks
-from imupipe.io.table_layout import ACC_UNITS, GYR_UNITS, MAG_UNITS, TIME_UNITS, TableLayout, TableSensor
+from imupipe.io.table_layout import (
+    ACC_UNITS,
+    GYR_UNITS,
+    MAG_UNITS,
+    TIME_UNITS,
+    TableLayout,
+    TableSensor,
+    validate_layout,
+)
 from imupipe.io.timebase import Lines, counters_from_time, measure_rate
 from imupipe.io.workers import map_ordered
 from imupipe.io.xsens_block import LineNumbers, check_fields, drop_cut_last_line, read_block_fast
@@ -45,56 +53,6 @@ class _Parsed:
     values: dict[str, np.ndarray]
     lines: LineNumbers  # 1-based line number of each data row, computed when a message needs one
     warnings: tuple[str, ...]
-
-
-def validate_layout(layout: TableLayout) -> None:
-    """Refuse a layout that cannot be read, naming the ``input.table`` key.
-
-    Raises:
-        InputFormatError: No sensor, a sensor without any stream, a triad without three columns, a quaternion
-            without four, a sign that is not +-1, an unknown unit, no time or counter column, a bad delimiter or
-            decimal mark.
-    """
-    key = "input.table"
-    if not layout.sensors:
-        raise InputFormatError(
-            f"{key}.sensors: no sensor; give each its columns ([input.table.sensors.<name>])"
-        )
-    for unit, table, name in (
-        (layout.acc_unit, ACC_UNITS, "acc_unit"),
-        (layout.gyr_unit, GYR_UNITS, "gyr_unit"),
-        (layout.mag_unit, MAG_UNITS, "mag_unit"),
-        (layout.time_unit, TIME_UNITS, "time_unit"),
-    ):
-        if unit not in table:
-            raise InputFormatError(f"{key}.{name}: {unit!r} is not one of {', '.join(table)}")
-    if not layout.time_column and not layout.counter_column:
-        raise InputFormatError(f"{key}: give time_column or counter_column")
-    if len(layout.delimiter) > 1 or layout.delimiter in ("\n", "\r", '"'):
-        raise InputFormatError(
-            f"{key}.delimiter: expected one character (or empty to detect it), got {layout.delimiter!r}"
-        )
-    if layout.decimal not in (".", ","):
-        raise InputFormatError(f"{key}.decimal: expected '.' or ',', got {layout.decimal!r}")
-    if layout.decimal == layout.delimiter:
-        raise InputFormatError(f"{key}: the decimal mark and the delimiter are both {layout.decimal!r}")
-    if layout.skip_rows < 0:
-        raise InputFormatError(f"{key}.skip_rows: must be >= 0, got {layout.skip_rows}")
-    for s in layout.sensors:
-        where = f"{key}.sensors.{s.name}"
-        if not s.columns():
-            raise InputFormatError(f"{where}: no columns (give acc, gyr, mag or quat_wxyz)")
-        for name, cols, n in (
-            ("acc", s.acc, 3),
-            ("gyr", s.gyr, 3),
-            ("mag", s.mag, 3),
-            ("quat_wxyz", s.quat_wxyz, 4),
-        ):
-            if cols and len(cols) != n:
-                raise InputFormatError(f"{where}.{name}: expected {n} column names, got {len(cols)}")
-        for name, sign in (("acc_sign", s.acc_sign), ("gyr_sign", s.gyr_sign), ("mag_sign", s.mag_sign)):
-            if len(sign) != 3 or any(v not in (1, -1) for v in sign):
-                raise InputFormatError(f"{where}.{name}: expected three signs of +1 or -1, got {list(sign)}")
 
 
 def _line_end(raw: FileBytes, pos: int) -> int:

@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields
 from typing import Any
 
 from imupipe.constants import RAD_PER_DEG, STANDARD_GRAVITY_MPS2
+from imupipe.errors import InputFormatError
 
 #: Multipliers to SI / the record's units.
 ACC_UNITS = {"m/s^2": 1.0, "g": STANDARD_GRAVITY_MPS2}
@@ -106,3 +107,53 @@ def layout_from_mapping(values: Mapping[str, Any]) -> TableLayout:
         }
         sensors.append(TableSensor(name=name, **converted))
     return TableLayout(sensors=tuple(sensors), **{k: v for k, v in values.items() if k in names})
+
+
+def validate_layout(layout: TableLayout) -> None:
+    """Refuse a layout that cannot be read, naming the ``input.table`` key.
+
+    Raises:
+        InputFormatError: No sensor, a sensor without any stream, a triad without three columns, a quaternion
+            without four, a sign that is not +-1, an unknown unit, no time or counter column, a bad delimiter or
+            decimal mark.
+    """
+    key = "input.table"
+    if not layout.sensors:
+        raise InputFormatError(
+            f"{key}.sensors: no sensor; give each its columns ([input.table.sensors.<name>])"
+        )
+    for unit, table, name in (
+        (layout.acc_unit, ACC_UNITS, "acc_unit"),
+        (layout.gyr_unit, GYR_UNITS, "gyr_unit"),
+        (layout.mag_unit, MAG_UNITS, "mag_unit"),
+        (layout.time_unit, TIME_UNITS, "time_unit"),
+    ):
+        if unit not in table:
+            raise InputFormatError(f"{key}.{name}: {unit!r} is not one of {', '.join(table)}")
+    if not layout.time_column and not layout.counter_column:
+        raise InputFormatError(f"{key}: give time_column or counter_column")
+    if len(layout.delimiter) > 1 or layout.delimiter in ("\n", "\r", '"'):
+        raise InputFormatError(
+            f"{key}.delimiter: expected one character (or empty to detect it), got {layout.delimiter!r}"
+        )
+    if layout.decimal not in (".", ","):
+        raise InputFormatError(f"{key}.decimal: expected '.' or ',', got {layout.decimal!r}")
+    if layout.decimal == layout.delimiter:
+        raise InputFormatError(f"{key}: the decimal mark and the delimiter are both {layout.decimal!r}")
+    if layout.skip_rows < 0:
+        raise InputFormatError(f"{key}.skip_rows: must be >= 0, got {layout.skip_rows}")
+    for s in layout.sensors:
+        where = f"{key}.sensors.{s.name}"
+        if not s.columns():
+            raise InputFormatError(f"{where}: no columns (give acc, gyr, mag or quat_wxyz)")
+        for name, cols, n in (
+            ("acc", s.acc, 3),
+            ("gyr", s.gyr, 3),
+            ("mag", s.mag, 3),
+            ("quat_wxyz", s.quat_wxyz, 4),
+        ):
+            if cols and len(cols) != n:
+                raise InputFormatError(f"{where}.{name}: expected {n} column names, got {len(cols)}")
+        for name, sign in (("acc_sign", s.acc_sign), ("gyr_sign", s.gyr_sign), ("mag_sign", s.mag_sign)):
+            if len(sign) != 3 or any(v not in (1, -1) for v in sign):
+                raise InputFormatError(f"{where}.{name}: expected three signs of +1 or -1, got {list(sign)}")

@@ -31,6 +31,9 @@ PROPERTY = settings(
     max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
 )
 RATE_HZ = 50.0
+#: The refusals the random cases can draw: orientation columns mostly not rotations; a sensor whose only
+#: samples a time gap removed (table); every row of every tracked point n/a (Motion-BIDS).
+REFUSALS = ("not a unit quaternion", "every row of its columns", "every row of every tracked point")
 
 
 def _same(a: object, b: object, where: str = "trial") -> None:
@@ -86,7 +89,7 @@ STREAMS = (("acc", "a", 0, 3), ("gyr", "g", 3, 3), ("mag", "m", 6, 3), ("quat_wx
 
 @st.composite
 def tables(draw):
-    n = draw(st.integers(3, 80))
+    n = draw(st.integers(6, 80))  # a time gap of up to 3 rows leaves 3 to measure the rate on
     sensors = _random_sensors(draw, n, draw(st.integers(1, 3)))
     t = np.arange(n) / RATE_HZ + draw(st.sampled_from([0.0, 12.5]))
     if draw(st.booleans()):  # rows missing from the file altogether (a time gap): no placed form for anyone
@@ -142,7 +145,7 @@ def test_placed_table_records_give_the_trial_of_the_rows(case):
         )
         assert kind == placed_kind and (kind == "ok" or rows == placed), (rows, placed)
         if kind == "error":
-            assert "not a unit quaternion" in str(rows)  # the only refusal the cases can draw
+            assert any(why in str(rows) for why in REFUSALS), rows
             return
         no_time_gap = np.allclose(np.diff(t), 1.0 / RATE_HZ)
         for r, p in zip(rows, placed, strict=True):
@@ -197,7 +200,7 @@ def test_placed_motion_bids_records_give_the_trial_of_the_rows(case):
         )
         assert kind == placed_kind and (kind == "ok" or rows == placed), (rows, placed)
         if kind == "error":
-            assert "not a unit quaternion" in str(rows)
+            assert any(why in str(rows) for why in REFUSALS), rows
             return
         assert [r.device_id for r in rows] == [p.device_id for p in placed]
         for r, p in zip(rows, placed, strict=True):
