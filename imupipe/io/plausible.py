@@ -48,9 +48,14 @@ def implausible_rows(
         names = tuple((labels or {}).get(name, xsens_labels))
         if block is None:
             continue
+        # The common case, decided without a temporary (fmax / fmin skip NaN, keep inf): max |value| <= limit.
         with np.errstate(invalid="ignore"):
-            if np.fmax.reduce(np.abs(block), axis=None, initial=0.0) <= limit:
-                continue  # the common case, decided in one pass (fmax skips NaN, keeps inf)
+            top, bottom = (
+                np.fmax.reduce(block, axis=None, initial=-np.inf),
+                np.fmin.reduce(block, axis=None, initial=np.inf),
+            )
+        if max(top, -bottom) <= limit:
+            continue
         with np.errstate(invalid="ignore"):
             bad = np.abs(block) > limit  # +-inf included; NaN compares False
         rows = np.flatnonzero(bad.any(axis=1))
@@ -85,8 +90,10 @@ def not_unit_quaternion_rows(quat: np.ndarray) -> tuple[np.ndarray, int]:
     not counted), and the number of rows that hold a value."""
     with np.errstate(invalid="ignore", over="ignore"):
         norm2 = np.einsum("ij,ij->i", quat, quat)
-        bad = np.flatnonzero(~(np.abs(norm2 - 1.0) <= QUAT_NORM_TOL) & ~np.isnan(norm2))
-    return bad, int(np.sum(~np.isnan(norm2)))
+        holds = ~np.isnan(norm2)
+        off = np.abs(np.subtract(norm2, 1.0, out=norm2), out=norm2)  # | |q|^2 - 1 |, in place: no temporaries
+        bad = np.flatnonzero(~(off <= QUAT_NORM_TOL) & holds)
+    return bad, int(np.count_nonzero(holds))
 
 
 def unit_quaternion_check(quat: np.ndarray | None, where: Callable[[int], str], what: str) -> np.ndarray:
