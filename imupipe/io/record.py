@@ -10,6 +10,7 @@ except the rows a reader masked as impossible (:mod:`~imupipe.io.plausible`), wh
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -20,6 +21,66 @@ SIGNALS = ("acc_in_sensor_mps2", "gyr_in_sensor_rad_s", "mag_in_sensor_au", "glo
 
 def _no_rows() -> np.ndarray:
     return np.zeros(0, dtype=np.intp)
+
+
+#: Size of a transparent huge page [bytes] (x86-64, arm64 with 4 kB pages).
+_HUGE_PAGE_BYTES = 2 << 20
+#: numpy asks the kernel for transparent huge pages (``madvise``) for an allocation from this size [bytes].
+_HUGE_BUFFER_BYTES = 4 << 20
+
+
+def signal_blocks(n_rows: int, widths: Sequence[int]) -> list[np.ndarray]:
+    """Uninitialised (n_rows, k) float blocks, one per width ``k``, each C-contiguous, carved from one buffer.
+
+    The page faults of fresh memory were most of the cost of building a reader's blocks (~3 us per 4 kB page on a
+    shared virtual machine). One allocation per sensor instead of one per stream is large enough for numpy to ask
+    for transparent huge pages (from 4 MiB on), and it is started on a 2 MiB boundary (2 MiB of address space more,
+    never touched) so that huge pages cover it whole, not only those that happen to fall inside it: the Motion-BIDS
+    bench file's 4 tracked points (6 MB each) took 6,646 page faults with a block per stream, 3,696 with one
+    buffer, ~2,200 aligned (the Motion-BIDS read's CPU ratio to pandas, one thread, 0.82 -> 0.87-0.89). At most the buffer's last
+    huge page is resident beyond its data. The blocks share the buffer's lifetime.
+    """
+    size = n_rows * sum(widths)
+    if size * 8 >= _HUGE_BUFFER_BYTES:
+        padded = np.empty(size + _HUGE_PAGE_BYTES // 8)
+        start = (-padded.ctypes.data % _HUGE_PAGE_BYTES) // 8
+        buffer = padded[start : start + size]
+    else:
+        buffer = np.empty(size)
+    out, offset = [], 0
+    for k in widths:
+        out.append(buffer[offset : offset + n_rows * k].reshape(n_rows, k))
+        offset += n_rows * k
+    return out
+
+
+@dataclass(frozen=True)
+class PlacedSignals:
+    """A record's signals already on its counter axis, for the synchronisation to crop instead of gathering rows.
+
+    A reader whose data rows are consecutive counters (a table's or a Motion-BIDS recording's rows, one per
+    sample instant, a sensor's missing samples being empty rows) has them there at the cost of one pass per
+    column: row ``i`` holds counter ``first_counter + i``, NaN where the record has no row (an empty row) or the
+    row is masked. Gathering the record's rows and placing them again on the trial's axis would be two passes.
+
+    Attributes:
+        first_counter: Counter of row 0 (the record's ``counter[0]``, on the record's own axis).
+        acc_in_sensor_mps2: (M, 3) [m/s^2] or None; M = ``counter[-1] - counter[0] + 1``.
+        gyr_in_sensor_rad_s: (M, 3) [rad/s] or None.
+        mag_in_sensor_au: (M, 3) [a.u.] or None.
+        global_from_sensor_quat_wxyz: (M, 4) scalar first, or None.
+    """
+
+    first_counter: int
+    acc_in_sensor_mps2: np.ndarray | None = None
+    gyr_in_sensor_rad_s: np.ndarray | None = None
+    mag_in_sensor_au: np.ndarray | None = None
+    global_from_sensor_quat_wxyz: np.ndarray | None = None
+
+    @property
+    def nbytes(self) -> int:
+        """Bytes of the placed signals."""
+        return sum(a.nbytes for a in (getattr(self, name) for name in SIGNALS) if a is not None)
 
 
 @dataclass(frozen=True)
@@ -59,6 +120,10 @@ class SensorRecord:
             not a rotation): their signals are NaN, and the trial treats them as absent samples.
         sample_time_fine_hz: Ticks per second of ``SampleTimeFine`` [Hz]: 10,000 in MT Manager exports (0.1 ms),
             1,000,000 in Movella DOT exports (us).
+        placed: The signals on the counter axis (:class:`PlacedSignals`) instead of per row: set only by the
+            table and Motion-BIDS readers asked for records to synchronise (``placed=True``, as
+            :func:`imupipe.io.recording.read_recording` does) when the rows are consecutive counters; the four
+            signal fields above are then None. None otherwise.
     """
 
     path: str
@@ -84,6 +149,7 @@ class SensorRecord:
     timing: dict[str, float] = field(default_factory=dict)
     masked_rows: np.ndarray = field(default_factory=_no_rows)
     sample_time_fine_hz: float = 10_000.0
+    placed: PlacedSignals | None = None
 
     @property
     def n_rows(self) -> int:
@@ -99,12 +165,15 @@ class SensorRecord:
 def without_masked_rows(rec: SensorRecord) -> SensorRecord:
     """The record without its masked rows (counter and signals), so that they become gaps like dropped packets.
 
-    ``data`` (the columns as in the file) is kept whole. The same record when nothing is masked.
+    ``data`` (the columns as in the file) is kept whole; so are ``placed`` signals (their masked rows are NaN
+    already). The same record when nothing is masked.
     """
     if rec.masked_rows.size == 0:
         return rec
     keep = np.ones(rec.n_rows, dtype=bool)
     keep[rec.masked_rows] = False
+    if rec.placed is not None:
+        return dataclasses.replace(rec, counter_raw=rec.counter_raw[keep], counter=rec.counter[keep])
     kept: dict[str, np.ndarray | None] = {}
     for name in SIGNALS:
         values = getattr(rec, name)
