@@ -30,10 +30,10 @@ except ImportError:  # pragma: no cover - exercised only without pyarrow
 
 NA_VALUES = ["", "NaN", "nan", "-NaN", "-nan"]
 _NON_SPACE = re.compile(rb"\S")
-#: Arrow's parse block [bytes]: one block (one chunk per column) for files up to this size. Threading off: measured
-#: faster on a loaded 2-CPU machine, and it leaves the cores to ``imupipe batch`` workers.
+#: Arrow's parse block [bytes]: one block (one chunk per column) for files up to this size.
 _ARROW_BLOCK_BYTES = 1 << 26
-_ARROW_THREADS = False
+#: Arrow's block when it parses in its own threads [bytes]: pieces for its threads to share.
+_ARROW_THREADED_BLOCK_BYTES = 1 << 23
 #: Slice of a block compared at once by :func:`count_byte` [bytes]: its mask stays in the CPU cache.
 _COUNT_SLICE_BYTES = 1 << 18
 #: Blocks from this size [bytes] are counted in a thread beside pandas' parse (:func:`read_block_fast`).
@@ -71,18 +71,25 @@ def _only_crlf(raw: FileBytes) -> bool:
 
 
 def read_with_arrow(
-    raw: FileBytes, h: ExportHeader
+    raw: FileBytes, h: ExportHeader, *, threads: bool = False
 ) -> tuple[dict[str, np.ndarray], dict[str, np.ndarray]] | None:
     """Strict parse of the data block: (column name -> (N,) values, group -> (N, k) block), the columns of a group
     being views of its block and nothing referring to ``raw``; None when Arrow is unavailable or refuses the
-    block."""
+    block.
+
+    ``threads``: Arrow parses in its own thread pool, in blocks of :data:`_ARROW_THREADED_BLOCK_BYTES` (the
+    values are the same; a file read alone on idle CPUs; off, one block in this thread, as when the files of a
+    trial are read in threads of their own). Arrow allocates from its own memory pool, so its threads leave no
+    malloc arenas behind (:data:`~imupipe.io.workers.THREADED_MAX_BYTES`)."""
     if pa is None or (raw.find(b"\r", h.data_start) >= 0 and not _only_crlf(raw)):
         return None  # no Arrow, or a lone CR (Arrow would take it for a line break)
     try:
         table = pa_csv.read_csv(
             pa.py_buffer(memoryview(raw)[h.data_start : h.data_end]),
             read_options=pa_csv.ReadOptions(
-                column_names=list(h.names), block_size=_ARROW_BLOCK_BYTES, use_threads=_ARROW_THREADS
+                column_names=list(h.names),
+                block_size=_ARROW_THREADED_BLOCK_BYTES if threads else _ARROW_BLOCK_BYTES,
+                use_threads=threads,
             ),
             parse_options=pa_csv.ParseOptions(
                 delimiter=h.delimiter, quote_char=False, ignore_empty_lines=True

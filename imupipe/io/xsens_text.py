@@ -25,7 +25,7 @@ from imupipe.errors import XsensFormatError
 from imupipe.io.plausible import mask_record
 from imupipe.io.record import SensorRecord
 from imupipe.io.sync import counter_from_column, unwrap_counter
-from imupipe.io.workers import map_ordered
+from imupipe.io.workers import THREADED_MAX_BYTES, map_ordered, worker_count
 from imupipe.io.xsens_block import LineNumbers, drop_cut_last_line, read_with_arrow, read_with_pandas
 from imupipe.io.xsens_columns import (
     COLUMN_GROUPS,
@@ -178,8 +178,9 @@ def map_or_read_file(p: Path) -> FileBytes:
     return read_file_bytes(p)
 
 
-def read_export(path: str | os.PathLike[str]) -> SensorRecord:
-    """Read one MT Manager text export.
+def read_export(path: str | os.PathLike[str], *, arrow_threads: bool = False) -> SensorRecord:
+    """Read one MT Manager text export (``arrow_threads``: Arrow parses it in its own threads, see
+    :func:`~imupipe.io.xsens_block.read_with_arrow`; the record is the same).
 
     The file may be gzip-compressed (``.txt.gz``). A last line cut while the file was written (no final newline)
     is dropped with a warning naming the line; rows with an impossible value (:mod:`~imupipe.io.plausible`) are
@@ -193,7 +194,7 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
     """
     p = Path(path)
     gzipped = p.name.lower().endswith(".gz")
-    fast = None if gzipped else _read_mapped(p)
+    fast = None if gzipped else _read_mapped(p, arrow_threads)
     if fast is not None:
         return fast
     raw = read_file_bytes(p)
@@ -203,7 +204,7 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
     if nul >= 0:
         raise XsensFormatError(f"{p}: binary data (NUL byte at {nul}), expected a text export")
     try:
-        record = _read_text(p, raw)
+        record = _read_text(p, raw, arrow_threads)
     except (XsensFormatError, UnicodeDecodeError) as err:
         # A file that reads is valid UTF-8 past its comments (names decoded, data all numbers), so the text check
         # is needed only here; a file that is not text is reported as such, whatever else is wrong with it.
@@ -217,14 +218,20 @@ def read_export(path: str | os.PathLike[str]) -> SensorRecord:
 
 def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
     """:func:`read_export` of each file, in the order given, read in threads (:mod:`~imupipe.io.workers`: Arrow's
-    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own; in
-    order in this thread when the files together exceed :data:`~imupipe.io.workers.THREADED_MAX_BYTES`. Each
-    file is read alone, so the records are those of one thread.
+    parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own. When
+    the files together exceed :data:`~imupipe.io.workers.THREADED_MAX_BYTES` they are read one after the other in
+    this thread, each parsed by Arrow in its own threads (whose memory pool keeps no malloc arenas): the parse
+    stays parallel and its cost linear in the recording's length. Each file is read alone, so the records are
+    those of one thread.
 
     Raises:
         XsensFormatError: As :func:`read_export`, for the first file in ``paths`` that fails.
     """
-    return map_ordered(read_export, paths, n_bytes=sum(_size_bytes(p) for p in paths))
+    n_bytes = sum(_size_bytes(p) for p in paths)
+    if n_bytes > THREADED_MAX_BYTES:
+        arrow_threads = worker_count(2) > 1
+        return [read_export(p, arrow_threads=arrow_threads) for p in paths]
+    return map_ordered(read_export, paths, n_bytes=n_bytes)
 
 
 def _size_bytes(path: str | os.PathLike[str]) -> int:
@@ -235,7 +242,7 @@ def _size_bytes(path: str | os.PathLike[str]) -> int:
         return 0
 
 
-def _read_mapped(p: Path) -> SensorRecord | None:
+def _read_mapped(p: Path, arrow_threads: bool) -> SensorRecord | None:
     """The fast path on the file mapped into memory (no copy of it): header, Arrow parse and checks. None when
     the file cannot be mapped or anything is off (including errors): :func:`read_export` then reads it again as
     bytes, so that every error is found and worded in one place. The map goes with the last reference to it; the
@@ -245,18 +252,18 @@ def _read_mapped(p: Path) -> SensorRecord | None:
     if raw is None or raw.find(b"\0", 0, SNIFF_BYTES) >= 0 or _NON_SPACE.search(raw) is None:
         return None
     try:
-        return _read_text(p, raw)
+        return _read_text(p, raw, arrow_threads)
     except (XsensFormatError, UnicodeDecodeError):
         return None
 
 
-def _read_text(p: Path, raw: FileBytes) -> SensorRecord | None:
+def _read_text(p: Path, raw: FileBytes, arrow_threads: bool = False) -> SensorRecord | None:
     """The record, or None when ``raw`` is a mapped file that Arrow refused (read it again as bytes)."""
     h = parse_header(p, raw)
     h, warnings = drop_cut_last_line(p, raw, h, XsensFormatError)
     if _NON_SPACE.search(raw, h.data_start, h.data_end) is None:
         raise XsensFormatError(f"{p}: no data rows after the column names (line {h.names_line})")
-    parsed = read_with_arrow(raw, h)
+    parsed = read_with_arrow(raw, h, threads=arrow_threads)
     if parsed is not None:
         values, blocks = parsed
         lines = LineNumbers(raw, h)

@@ -253,3 +253,33 @@ def test_a_short_row_in_a_block_counted_beside_the_parse_is_named(tmp_path, monk
     with pytest.raises(InputFormatError) as info:
         read_table(path, layout)
     assert str(info.value) == f"{path}: line {row + 2}: 6 comma-separated fields, expected 7"
+
+
+def test_exports_parsed_by_arrow_in_its_threads_equal_the_ones_parsed_in_one_block(tmp_path, monkeypatch):
+    """Above the bound each file is parsed by Arrow's own threads, in many blocks (here 4 KiB, so hundreds of
+    chunks per column): the record is the one of the single-block parse, bit for bit, in the order given."""
+    files = _demo_files(tmp_path)
+    alone = [read_export(f) for f in files]
+    monkeypatch.setattr(xsens_block, "_ARROW_THREADED_BLOCK_BYTES", 4096)
+    calls: list[bool] = []
+    original = xsens_block.read_with_arrow
+
+    def spy(raw, h, *, threads=False):
+        calls.append(threads)
+        return original(raw, h, threads=threads)
+
+    monkeypatch.setattr(xsens_text, "read_with_arrow", spy)
+    monkeypatch.setattr(xsens_text, "THREADED_MAX_BYTES", 0)
+    monkeypatch.setattr(xsens_text, "worker_count", lambda n: min(n, 2))
+    chunked = read_exports(files)
+    assert calls == [True] * len(files)
+    assert [r.path for r in chunked] == [str(f) for f in files]
+    for rec, one in zip(chunked, alone, strict=True):
+        np.testing.assert_array_equal(rec.counter, one.counter)
+        _same_signals(rec, one)
+        for name in one.columns:
+            np.testing.assert_array_equal(rec.data[name], one.data[name])
+    monkeypatch.setattr(xsens_text, "worker_count", lambda n: 1)  # one CPU (or pandas' knob at 1): no threads
+    calls.clear()
+    read_exports(files[:1])
+    assert calls == [False]
