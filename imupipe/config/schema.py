@@ -23,6 +23,7 @@ from imupipe.config.interaction import (
 )
 from imupipe.config.quality import QualityConfig
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
+from imupipe.control.constraint_choice import DEFAULT_MIN_RATE_FLOOR_RAD_S
 from imupipe.control.feasible_rom import DEFAULT_ROM_DEG
 from imupipe.control.synthesis import build_controller_problem
 from imupipe.motion.generator import GeneratorParams, choose_generator
@@ -345,6 +346,16 @@ class ControlConfig(_Section):
         lt=1,
         description="[-] With feasible_min_rate_rad_s = None: its value as a fraction of the recorded mean |theta"
         " rate| (range / duration) of the phases of control.phase.",
+        examples=[0.25],
+    )
+    feasible_min_rate_floor_rad_s: float = Field(
+        default=DEFAULT_MIN_RATE_FLOOR_RAD_S,
+        ge=0,
+        description="[rad/s] With feasible_min_rate_rad_s = None: the smallest |theta rate| inside the range is at"
+        " least this (capped at half the recorded mean rate) when feasible_min_rate_fraction x the mean is lower; 0: no"
+        " floor. The controller's authority over the timing scales with the rate (eq. 4.64), a start offset's push"
+        " does not: slow rises crawling at 0.11-0.18 rad/s left the orbit from +0.02 rad, at 0.2-0.25 they"
+        " converge (imupipe.control.constraint_choice.DEFAULT_MIN_RATE_FLOOR_RAD_S, benchmarks/CLOSED_LOOP_START.md).",
         examples=[0.25],
     )
     feasible_max_rate_rad_s: float | None = Field(

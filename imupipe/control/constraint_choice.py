@@ -12,6 +12,8 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
+
 from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem
 from imupipe.dynamics.fitted_constraint import FittedConstraint
 from imupipe.dynamics.model import PlanarModel
@@ -21,6 +23,22 @@ from imupipe.dynamics.singular import path_passability
 from imupipe.errors import ModelError
 from imupipe.kinematics.result import AnglesResult
 from imupipe.motion.monotone import PhaseLike
+
+#: ``control.feasible_min_rate_floor_rad_s``'s default: the feasible motion's smallest rate inside its range is at
+#: least this, whatever the person's own speed (up to the recorded mean rate) [rad/s]. The design's authority over
+#: the timing coordinate ``I`` is ``b1 = 2 thetad g_v / alpha`` (eq. 4.64, proportional to the rate at each point
+#: of the path), while the unplanned push of a start offset - ``theta``'s extra acceleration, the gravity torque
+#: about the passive joint the path does not plan for over ``alpha`` (13-15 N m / 6 kg m^2) - does not depend on
+#: the rate: it is an absolute figure, so the crawl it must not overrun is one too. Measured from +0.02 rad on
+#: every joint (``benchmarks/CLOSED_LOOP_START.md``): the slow rises of seed 201 (quasi_static, tall_slow) crawling
+#: at 0.11-0.18 rad/s (a quarter or 0.4 of their mean rate) leave the orbit; at 0.2 and 0.25 rad/s they converge;
+#: the trials crawling at 0.165-0.2 rad/s converge. 0.25 leaves a margin over the largest failing 0.18.
+DEFAULT_MIN_RATE_FLOOR_RAD_S = 0.25
+
+#: The floor never lifts the smallest rate above this fraction of the person's recorded mean rate [-]: a floor
+#: near the mean forces a near-constant-rate motion from rest (0.75 x the mean was refused by the feasible
+#: solve on two of the three issue-12 trials); half the mean converged on both slow rises.
+FLOOR_MAX_MEAN_FRACTION = 0.5
 
 
 @dataclass(frozen=True)
@@ -35,6 +53,9 @@ class FeasibleSettings:
         min_rate_rad_s: Minimum ``|thetad|`` inside the range [rad/s]; None: ``min_rate_fraction`` x the
             recorded mean rate.
         min_rate_fraction: See ``min_rate_rad_s`` [-].
+        min_rate_floor_rad_s: With ``min_rate_rad_s`` None, the fraction's rate is raised to at least this, capped
+            at :data:`FLOOR_MAX_MEAN_FRACTION` x the recorded mean rate [rad/s]; 0: no floor
+            (:func:`feasible_min_rate`).
         max_rate_rad_s: Maximum ``|thetad|`` [rad/s]; None: the recorded peak rate of the generator.
         rom_deg: ``{joint: (lowest, highest)}`` [deg], the joints' range of motion
             (:mod:`imupipe.control.feasible_rom`); ``{}``: none.
@@ -47,6 +68,7 @@ class FeasibleSettings:
     alpha_margin: float
     min_rate_rad_s: float | None
     min_rate_fraction: float
+    min_rate_floor_rad_s: float
     max_rate_rad_s: float | None
     rom_deg: Mapping[str, Sequence[float]]
     y_weight: float
@@ -151,14 +173,7 @@ def feasible_constraint(
     s = settings
     polys = fitted.polynomials()
     rec = recorded_motion(model, fitted, angles, phases, kind, theta_range)
-    if s.min_rate_rad_s is not None:
-        min_rate, min_rate_source = s.min_rate_rad_s, "control.feasible_min_rate_rad_s"
-    else:
-        min_rate = s.min_rate_fraction * rec["mean_rate_rad_s"]
-        min_rate_source = (
-            f"control.feasible_min_rate_fraction = {s.min_rate_fraction:g} x the recorded mean rate"
-            f" {rec['mean_rate_rad_s']:.3g} rad/s"
-        )
+    min_rate, min_rate_source = feasible_min_rate(s, rec["mean_rate_rad_s"])
     if not min_rate > 0:
         raise ModelError(
             f"control: the recorded {kind} phases do not move the generator {fitted.generator} (mean rate"
@@ -200,6 +215,41 @@ def feasible_constraint(
         f" the minimum rate {min_rate:.3g} rad/s)"
     )
     return result, block
+
+
+def feasible_min_rate(settings: FeasibleSettings, mean_rate_rad_s: float) -> tuple[float, str]:
+    """The feasible motion's smallest ``|thetad|`` inside its range and where it came from.
+
+    Args:
+        settings: The ``control.feasible_*`` settings.
+        mean_rate_rad_s: The recorded mean ``|theta rate|`` of the driven phases [rad/s].
+
+    Returns:
+        ``(rate [rad/s], source)``: ``min_rate_rad_s`` when set; else ``max(min_rate_fraction x mean,
+        min(min_rate_floor_rad_s, FLOOR_MAX_MEAN_FRACTION x mean))``: a slow person's fraction is raised to the
+        floor (:data:`DEFAULT_MIN_RATE_FLOOR_RAD_S`: the start's unplanned push is absolute, the authority over
+        the timing scales with the rate), never above half the person's own mean rate. A mean that is not positive and
+        finite gives 0 (the caller refuses it).
+    """
+    s = settings
+    if s.min_rate_rad_s is not None:
+        return float(s.min_rate_rad_s), "control.feasible_min_rate_rad_s"
+    mean = float(mean_rate_rad_s) if np.isfinite(mean_rate_rad_s) and mean_rate_rad_s > 0 else 0.0
+    by_fraction = s.min_rate_fraction * mean
+    source = f"control.feasible_min_rate_fraction = {s.min_rate_fraction:g} x the recorded mean rate {mean:.3g} rad/s"
+    floor = min(float(s.min_rate_floor_rad_s), FLOOR_MAX_MEAN_FRACTION * mean)
+    if floor > by_fraction:
+        return floor, (
+            f"control.feasible_min_rate_floor_rad_s = {s.min_rate_floor_rad_s:g} rad/s"
+            + (
+                f" (capped at {FLOOR_MAX_MEAN_FRACTION:g} x the recorded mean rate: {floor:.3g} rad/s)"
+                if floor < s.min_rate_floor_rad_s
+                else ""
+            )
+            + f", above {source} ({by_fraction:.3g} rad/s): the controller's authority over the timing of a slow"
+            " crawl is too small for a start offset's push"
+        )
+    return by_fraction, source
 
 
 def plan_control(
