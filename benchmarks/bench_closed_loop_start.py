@@ -26,8 +26,8 @@ the arrival, its largest value, the arrival's shift [s] and the peak torque [N m
 * remedy (2)'s premise: a time-indexed LQR on the full linearisation ``(q - q*(t), qd - qd*(t))`` (no coordinate
   singular at rest: it sees the effect of ``y`` on ``thetadd`` from the first instant), from 0.002 and 0.02;
 * ``--design``: the feasible motion's design re-solved from the run's own problem (``control.json``
-  ``feasible_constraint``, the model of ``.cache/model.pkl``) with one option changed - a higher rate floor
-  (``feasible_min_rate_fraction``), a larger start acceleration (``min_rest_accel_rad_s2``), a larger
+  ``feasible_constraint``, the model of ``.cache/model.pkl``) with one option changed - another rate floor
+  (``feasible_min_rate_fraction`` alone, as before c12c's absolute floor, or an absolute ``min_rate_rad_s``), a larger start acceleration (``min_rest_accel_rad_s2``), a larger
   ``alpha_margin``, the other sign of alpha, no range of motion - its controller synthesised as the run's
   (same Q, R, grid) and
   its closed loop from +0.02: besides the loop's figures, the motion's duration, the largest joint RMS
@@ -291,7 +291,10 @@ def start_rows(c: TransverseController) -> None:
 #: The design variants of ``--design``: a label and the :class:`FeasibleVhcProblem` options changed
 #: (``min_rate_fraction``: the rate floor as a fraction of the recorded mean rate, as the config key).
 DESIGNS: tuple[tuple[str, dict[str, Any]], ...] = (
-    ("as the run (the floor 0.25 x the recorded mean rate)", {}),
+    ("as the run (control.json min_rate_rad_s)", {}),
+    ("rate floor 0.25 x the recorded mean, no absolute floor (before c12c)", {"min_rate_fraction": 0.25}),
+    ("absolute rate floor 0.2 rad/s", {"min_rate_rad_s": 0.2}),
+    ("absolute rate floor 0.25 rad/s", {"min_rate_rad_s": 0.25}),
     ("rate floor 0.4 x the recorded mean", {"min_rate_fraction": 0.4}),
     ("rate floor 0.5 x the recorded mean", {"min_rate_fraction": 0.5}),
     ("rate floor 0.75 x the recorded mean", {"min_rate_fraction": 0.75}),

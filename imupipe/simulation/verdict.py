@@ -103,7 +103,8 @@ def _advice(x0: float, delay_s: float, period_s: float, start: Mapping[str, floa
             " the start lies outside the region where the linear design holds for these weights; holding the"
             " lean instead (stiffer weights on y, the offsets that place the centre of mass over the passive"
             " joint: control.feasible_y_weight / feasible_yd_weight with control.Q empty, or the y entries of"
-            " control.Q) or a smaller simulation.perturbation_rad may bring it back"
+            " control.Q), a faster crawl of the feasible motion (control.feasible_min_rate_floor_rad_s: the"
+            " authority grows with the rate) or a smaller simulation.perturbation_rad may bring it back"
         )
     return (
         ": the start lies outside the region where the linear design holds (a smaller"

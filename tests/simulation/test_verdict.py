@@ -95,6 +95,10 @@ def test_a_finite_motion_that_does_not_converge_names_the_likely_cause(x0, x1, d
         "zero-order hold",
     }
     assert not any(c in out["verdict"] for c in others - {cause})  # one cause, not a list of guesses
+    # the timing's authority grows with the feasible motion's rate: its floor is named as a remedy only there
+    assert ("control.feasible_min_rate_floor_rad_s" in out["verdict"]) == (
+        cause == "too little authority over its timing"
+    )
 
 
 def test_a_converging_motion_has_no_advice():
