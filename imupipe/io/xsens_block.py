@@ -287,23 +287,18 @@ def read_block_fast(
     write) is allowed when the first row has one; the extra column must then be empty throughout.
 
     ``path``: the file ``raw`` was read from. When the block runs to its end and the file is not compressed,
-    pandas reads the file itself: its C reader parses a file 1.5-1.7x faster than the same bytes from a map. A
-    header before the block is skipped by opening the file at the block's first byte, not with ``skiprows``
-    (pandas tests every row against the skipped set: a 34 MB table parsed in 157 ms instead of 130 ms, CPU). The
-    proof still counts the delimiters of ``raw``.
+    pandas reads the file itself (skipping the header's lines): its C reader parses a path 1.5-1.7x faster than
+    the same bytes from memory. The proof still counts the delimiters of ``raw``.
     """
     head = bytes(raw[h.data_start : min(h.data_start + (1 << 16), h.data_end)])
     first = next((line.rstrip(b"\r") for line in head.split(b"\n") if line.strip()), b"")
     sep = h.delimiter.encode()
     trailing = first.endswith(sep) and first.count(sep) == len(h.names)
     names = list(h.names) + (["__trailing__"] if trailing else [])
-    source: io.BytesIO | str = ""
-    at_block: Path | None = None  # the file, opened at the block's first byte in parse()
+    skiprows = 0
+    source: io.BytesIO | str
     if path is not None and h.data_end == len(raw) and _plain_file_of(path, len(raw)):
-        if h.data_start == 0:
-            source = str(path)
-        else:
-            at_block = path
+        source, skiprows = str(path), bytes(raw[: h.data_start]).count(b"\n")
     elif isinstance(raw, bytes) and h.data_end == len(raw):
         source = io.BytesIO(raw)  # shares the bytes: no copy of the block
         source.seek(h.data_start)
@@ -312,26 +307,20 @@ def read_block_fast(
 
     def parse() -> pd.DataFrame | None:
         try:
-            if at_block is not None:
-                with open(at_block, "rb") as fh:
-                    fh.seek(h.data_start)
-                    return _parse_block(fh)
-            return _parse_block(source)
-        except (OSError, ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
+            return pd.read_csv(
+                source,
+                skiprows=skiprows,
+                sep=h.delimiter,
+                decimal=decimal,
+                header=None,
+                names=names,
+                quoting=csv.QUOTE_NONE,
+                skip_blank_lines=True,
+                skipinitialspace=f"{h.delimiter} ".encode() in head,
+                engine="c",
+            )
+        except (ValueError, OverflowError, pd.errors.ParserError, UnicodeDecodeError):
             return None
-
-    def _parse_block(src: io.BytesIO | io.BufferedReader | str) -> pd.DataFrame:
-        return pd.read_csv(
-            src,
-            sep=h.delimiter,
-            decimal=decimal,
-            header=None,
-            names=names,
-            quoting=csv.QUOTE_NONE,
-            skip_blank_lines=True,
-            skipinitialspace=f"{h.delimiter} ".encode() in head,
-            engine="c",
-        )
 
     def count() -> int:
         return count_byte(raw, h.data_start, h.data_end, sep[0])
