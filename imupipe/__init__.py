@@ -1,3 +1,3 @@
 """imupipe: Xsens IMU recordings of sit-to-stand to a simulated, exportable exoskeleton controller."""
 
-__version__ = "0.5.0"
+__version__ = "0.6.0"
