@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from hand_phases import HandPhase
 
 THETA_STAR = -0.6
 TRUE_WEIGHTS = {"ankle": 1.0, "knee": 1.0, "hip": 0.5}
@@ -46,13 +47,6 @@ class OvershootCase:
     transitions: list[tuple[str, int, int]]
 
 
-@dataclass(frozen=True)
-class Window:
-    kind: str
-    start_index: int
-    end_index: int
-
-
 def make_overshoot_case(seed: int = 0, *, n_reps: int = 3, rate_hz: float = 100.0, noise_deg: float = 0.3):
     """Standing, then per repetition stand_to_sit, seated, sit_to_stand, standing; noisy joints and segments."""
     rng = np.random.default_rng(seed)
@@ -74,7 +68,7 @@ def make_overshoot_case(seed: int = 0, *, n_reps: int = 3, rate_hz: float = 100.
             prof, dprof = s**3 * (10 - 15 * s + 6 * s**2), 30 * s**2 * (1 - s) ** 2 / dur
             u[sel], du[sel] = (prof, dprof) if kind == "stand_to_sit" else (1.0 - prof, -dprof)
             idx = np.flatnonzero(sel)
-            windows.append(Window(kind, int(idx[0]), int(idx[-1])))
+            windows.append(HandPhase(kind, int(idx[0]), int(idx[-1])))
         else:
             u[sel] = 0.0 if kind == "standing" else 1.0
         t0 += dur

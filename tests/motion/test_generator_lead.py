@@ -9,11 +9,11 @@ lead is found on the measured angles (``synth_cases.measured``: offsets, drift, 
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import pytest
+from hand_phases import SIGMA, HandPhase, chosen
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from real_tibia import tibia_inclination
@@ -25,20 +25,11 @@ from imupipe.motion.phases import Phase, detect_phases
 from imupipe.synth.strategies import RISE_STYLES
 from imupipe.vhc.fit import fit_vhc
 
-SIGMA = np.radians(0.3)
 P = GeneratorParams()
 LIMITS = LeadParams(P.low_floor_rad_s, P.min_rest_s, P.reversal_k, P.default_std_rad, P.velocity_window_s)
 #: Rate noise of the 0.2-s local quadratic fit on the thigh's 0.3-deg white noise at 100 Hz [rad/s]:
 #: sigma sqrt(12 / (N (N^2 - 1))) / dt with N = 21 samples, plus the drift's slope (0.5 deg over ~2 s).
 RATE_NOISE = SIGMA * np.sqrt(12.0 / (21 * (21**2 - 1))) / 0.01 + np.radians(0.5) / 2.0
-
-
-def _chosen(name: str, seed: int):
-    case = true_case(name, seed)
-    q, qd = measured(case, seed)
-    found = detect_phases(case.time_s, q, qd)
-    std = {k: np.full(case.time_s.size, SIGMA * np.sqrt(2.0)) for k in q}
-    return case, q, qd, std, found, choose_generator(case.time_s, q, std, found.transitions)
 
 
 @pytest.mark.parametrize("seed", [101, 102, 103])
@@ -48,7 +39,7 @@ def test_a_quasi_static_rise_is_used_from_the_thighs_true_onset(seed):
     seat-off; the true thigh moves less than its noise over the lead while the true hip leans by the synthetic
     trunk lead (the measured figure within 4 sigma of it); the generator, its monotone theta and the VHC fit use the
     core from the onset; the phase, its boundaries and its events stay the body's; the sit-downs are untouched."""
-    case, q, qd, std, found, choice = _chosen("quasi_static", seed)
+    case, q, qd, std, found, choice = chosen("quasi_static", seed)
     t = case.time_s
     assert choice.name == "thigh"
     rises = 0
@@ -117,20 +108,10 @@ def test_a_quasi_static_rise_is_used_from_the_thighs_true_onset(seed):
 def test_rises_whose_thigh_moves_with_the_body_are_used_whole(name, seed):
     """The other rise strategies move the thigh with the trunk (the truth's q = Phi(theta) from the first movement,
     the arms swinging forward included): no lead, every phase used as detected."""
-    case, q, qd, std, found, choice = _chosen(name, seed)
+    case, q, qd, std, found, choice = chosen(name, seed)
     for ph, g in zip(found.transitions, choice.phases, strict=True):
         assert g.trimmed is None or g.trimmed.part == "tail"
         assert g.start_index == ph.start_index
-
-
-@dataclass(frozen=True)
-class Rise:
-    """A hand-made rise (``kind``, inclusive sample indices) with an optional seat-off [s]."""
-
-    kind: str
-    start_index: int
-    end_index: int
-    seat_off_s: float | None = None
 
 
 def _record(theta_phase: np.ndarray, hip_phase: np.ndarray, rest: int = 50, rate_hz: float = 100.0):
@@ -159,7 +140,7 @@ def test_a_generator_moving_from_the_start_is_never_trimmed(n, speed, hip_total,
     theta = -1.45 + speed * s + 0.002 * rng.standard_normal(n)
     hip = 1.6 + hip_total * np.sin(np.pi * hip_freq * s / s[-1]) + 0.003 * rng.standard_normal(n)
     t, q, std, a, b = _record(theta, hip)
-    rise = Rise("sit_to_stand", a, b, float(t[b]))
+    rise = HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b]))
     assert leading_stall("thigh", t, q, std, rise, increasing=True, params=LIMITS) is None
 
 
@@ -184,7 +165,13 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     t, q, std, a, b = _record(theta, hip)
     kink = float(t[a + still - 1])
     lead = leading_stall(
-        "thigh", t, q, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True, params=LIMITS
+        "thigh",
+        t,
+        q,
+        std,
+        HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b])),
+        increasing=True,
+        params=LIMITS,
     )
     assert lead is not None and lead.part == "lead" and lead.start_index == a
     assert abs(lead.end_s - kink) <= 0.5 * P.velocity_window_s + 0.01, (lead.end_s, kink)
@@ -192,19 +179,22 @@ def test_a_seated_lean_is_cut_at_the_generators_onset(still, n_move, speed, lean
     assert lead.moved_rad == pytest.approx(np.max(np.abs(hip[: lead.end_index - a + 1] - hip[0])), abs=1e-12)
     gap = {**q, "thigh": q["thigh"].copy()}
     gap["thigh"][a + still + 10 : a + still + 13] = np.nan  # packet loss in the movement: the onset is kept
-    again = leading_stall("thigh", t, gap, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+    again = leading_stall("thigh", t, gap, std, HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b])), increasing=True,
                           params=LIMITS)  # fmt: skip
     assert again is not None and again.end_index == lead.end_index
-    early = Rise("sit_to_stand", a, b, kink - 0.3)
+    early = HandPhase("sit_to_stand", a, b, seat_off_s=kink - 0.3)
     assert leading_stall("thigh", t, q, std, early, increasing=True, params=LIMITS) is None
-    for other in (Rise("sit_to_stand", a, b, None), Rise("stand_to_sit", a, b, float(t[b]))):
+    for other in (
+        HandPhase("sit_to_stand", a, b, seat_off_s=None),
+        HandPhase("stand_to_sit", a, b, seat_off_s=float(t[b])),
+    ):
         assert leading_stall("thigh", t, q, std, other, increasing=True, params=LIMITS) is None
     unknown = {**q, "thigh": np.full(t.size, np.nan)}  # no thigh sample at all: nothing to measure
-    assert leading_stall("thigh", t, unknown, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+    assert leading_stall("thigh", t, unknown, std, HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b])), increasing=True,
                          params=LIMITS) is None  # fmt: skip
     lost = {**q, "thigh": q["thigh"].copy()}
     lost["thigh"][a : a + 2] = np.nan  # the rise's first packets lost: the start value is the first known one
-    again = leading_stall("thigh", t, lost, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+    again = leading_stall("thigh", t, lost, std, HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b])), increasing=True,
                           params=LIMITS)  # fmt: skip
     assert again is not None and again.end_index == lead.end_index
 
@@ -214,7 +204,7 @@ def test_a_still_body_on_a_resting_generator_is_not_a_lead():
     theta = -1.45 + np.concatenate([np.zeros(100), 0.8 * np.arange(1, 151) / 100.0])
     hip = 1.6 + np.radians(0.1) * np.sin(np.arange(theta.size) / 7.0)
     t, q, std, a, b = _record(theta, hip)
-    assert leading_stall("thigh", t, q, std, Rise("sit_to_stand", a, b, float(t[b])), increasing=True,
+    assert leading_stall("thigh", t, q, std, HandPhase("sit_to_stand", a, b, seat_off_s=float(t[b])), increasing=True,
                          params=LIMITS) is None  # fmt: skip
 
 
@@ -224,8 +214,8 @@ def test_seat_off_is_the_rises_only():
 
     assert phase("sit_to_stand", 0.4).seat_off_s == 0.4 == seat_off_s(phase("sit_to_stand", 0.4))
     assert phase("sit_to_stand", None).seat_off_s is None and phase("stand_to_sit", 0.4).seat_off_s is None
-    assert seat_off_s(Rise("sit_to_stand", 0, 10)) is None
-    assert seat_off_s(Rise("sit_to_stand", 0, 10, float("nan"))) is None
+    assert seat_off_s(HandPhase("sit_to_stand", 0, 10)) is None
+    assert seat_off_s(HandPhase("sit_to_stand", 0, 10, seat_off_s=float("nan"))) is None
 
 
 def test_real_tibia_rises_have_no_lead():

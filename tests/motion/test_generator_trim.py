@@ -9,12 +9,12 @@ measured angles (``synth_cases.measured``: offsets, drift, 0.3 deg noise) withou
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pytest
+from hand_phases import SIGMA, HandPhase, chosen
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from synth_cases import measured, run_motion_stage, true_case
@@ -25,19 +25,10 @@ from imupipe.motion.phases import Phase, detect_phases
 from imupipe.motion.trim import landing_s
 from imupipe.vhc.fit import fit_vhc
 
-SIGMA = np.radians(0.3)
 #: The measured turn against the true one [s]: the thigh is flat at its turn (the landing bump's curvature,
 #: 0.04 rad over its ~1.1 s support: ~0.75 rad/s^2), so 1 sigma of angle error (0.3 deg white, 0.5 deg drift)
 #: moves the lowest sample by sqrt(2 sigma / 0.75) ~ 0.1-0.15 s.
 TURN_TOL_S = 0.2
-
-
-def _chosen(name: str, seed: int):
-    case = true_case(name, seed)
-    q, qd = measured(case, seed)
-    found = detect_phases(case.time_s, q, qd)
-    std = {k: np.full(case.time_s.size, SIGMA * np.sqrt(2.0)) for k in q}
-    return case, q, qd, std, found, choose_generator(case.time_s, q, std, found.transitions)
 
 
 @pytest.mark.parametrize(
@@ -48,7 +39,7 @@ def test_overshooting_sit_downs_are_cut_at_the_true_turn(name, seed):
     """Refused before (every coordinate reverses in some sit-down): now the thigh, each overshooting sit-down
     used up to its turn. The trim starts within TURN_TOL_S of the true turn and after seat-on, its size is the
     true overshoot within the noise, it runs to the phase's end, and the VHC fit sees the core only."""
-    case, q, qd, std, found, choice = _chosen(name, seed)
+    case, q, qd, std, found, choice = chosen(name, seed)
     t = case.time_s
     with pytest.raises(MotionGeneratorError, match="combination reverses|thigh reverses"):
         # the whole phases: nothing monotone, the combination neither (what the benchmark refused before)
@@ -88,25 +79,15 @@ def test_overshooting_sit_downs_are_cut_at_the_true_turn(name, seed):
     ]
 
 
-@dataclass(frozen=True)
-class Window:
-    """A hand-made phase (``kind``, inclusive sample indices) with an optional landing [s]."""
-
-    kind: str
-    start_index: int
-    end_index: int
-    landing_s: float | None = None
-
-
-def _bare(ph: Phase) -> Window:
-    return Window(ph.kind, ph.start_index, ph.end_index)
+def _bare(ph: Phase) -> HandPhase:
+    return HandPhase(ph.kind, ph.start_index, ph.end_index)
 
 
 def test_a_reversal_in_the_middle_is_refused_with_its_numbers():
     """An 8-deg dip of the thigh (0.03 s wide: faster than the sit-down) mid-way through an overshooting sit-down,
     before seat-on: the core up to the turn still holds it, so the thigh is refused, the message naming the phase
     and the reversal's size (the dip less the sit-down's own progress meanwhile)."""
-    case, q, qd, std, found, _ = _chosen("overshoot", 104)
+    case, q, qd, std, found, _ = chosen("overshoot", 104)
     t = case.time_s
     k, ph = next((i, p) for i, p in enumerate(found.transitions) if p.kind == "stand_to_sit")
     mid = 0.5 * (ph.start_s + ph.landing_s)
@@ -123,7 +104,7 @@ def test_a_reversal_in_the_middle_is_refused_with_its_numbers():
 def test_a_tail_that_turns_before_seat_on_is_not_trimmed():
     """The shank turns back well before seat-on in every sit-down (its path goes 0 -> 0.38 -> 0.30 rad, the
     landing adds 0.03): not an overshoot of the landing, so it is refused as before, not cut."""
-    case, q, qd, std, found, _ = _chosen("overshoot", 105)
+    case, q, qd, std, found, _ = chosen("overshoot", 105)
     with pytest.raises(MotionGeneratorError, match="shank reverses"):
         choose_generator(case.time_s, q, std, found.transitions, generator="shank")
 
@@ -134,8 +115,8 @@ def test_landing_is_the_sit_down_seat_on_only():
 
     assert phase("stand_to_sit", 0.7).landing_s == 0.7 == landing_s(phase("stand_to_sit", 0.7))
     assert phase("stand_to_sit", None).landing_s is None and phase("sit_to_stand", 0.7).landing_s is None
-    assert landing_s(Window("stand_to_sit", 0, 10)) is None
-    assert landing_s(Window("stand_to_sit", 0, 10, float("nan"))) is None
+    assert landing_s(HandPhase("stand_to_sit", 0, 10)) is None
+    assert landing_s(HandPhase("stand_to_sit", 0, 10, float("nan"))) is None
 
 
 def _ramp(n: int, total: float) -> np.ndarray:
@@ -163,7 +144,7 @@ def test_a_monotone_phase_is_never_trimmed(n, total, landing_frac, seed):
     sd = 0.005
     t, x, a, b = _trial(_ramp(n, total), 30)
     x = x + rng.standard_normal(x.size) * sd * 0.5
-    ph = Window("stand_to_sit", a, b, float(t[a + int(landing_frac * (b - a))]))
+    ph = HandPhase("stand_to_sit", a, b, float(t[a + int(landing_frac * (b - a))]))
     g = choose_generator(t, {"x": x}, {"x": np.full(x.size, sd)}, [ph], generator="x").phases[0]
     assert g.trimmed is None and (g.start_index, g.end_index) == (a, b)
 
@@ -190,7 +171,7 @@ def test_the_trimmed_core_is_monotone_within_the_noise(n, total, over, settle, l
     t, x, a, b = _trial(x_phase, 30)
     x = x + rng.standard_normal(x.size) * sd * 0.5
     land = float(t[a + int(landing_frac * (n - 1))])
-    ph = Window("stand_to_sit", a, b, land)
+    ph = HandPhase("stand_to_sit", a, b, land)
     std = {"x": np.full(x.size, sd)}
     try:
         g = choose_generator(t, {"x": x}, std, [ph], generator="x").phases[0]
