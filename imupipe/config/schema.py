@@ -418,8 +418,8 @@ class ControlConfig(_Section):
 class SimulationConfig(_Section):
     """Closed-loop nonlinear simulation from a perturbed initial state (``imupipe.simulation``).
 
-    ``periods``, ``control_rate_hz``, ``seed`` and ``hold_compensation`` default to
-    :class:`imupipe.simulation.SimulationOptions`'s,
+    ``periods``, ``control_rate_hz``, ``seed``, ``hold_compensation`` and ``mass_estimate_time_constant_s``
+    default to :class:`imupipe.simulation.SimulationOptions`'s,
     ``mass_mismatch`` to :func:`imupipe.simulation.simulate_perturbed`'s; ``mode`` differs on purpose (the
     library's default is ``continuous``, the law itself; a run simulates an exoskeleton's sampled loop) and
     ``perturbation_rad`` has its one default here (the library requires it).
@@ -461,6 +461,16 @@ class SimulationConfig(_Section):
         ge=0,
         description="[-] Seed of the random perturbation and sensor noise (0 is a seed like any other).",
         examples=[0],
+    )
+    mass_estimate_time_constant_s: float = Field(
+        default=_SIM.mass_estimate_time_constant_s,
+        ge=0,
+        description="[s] mode = 'sampled' only: time constant of the loop's own estimate of the body's mass scale"
+        " over the model's (from the measured rates' change under the applied torque), by which the law's torque"
+        " is scaled; 0: none (the model's masses, exactly the law of the design). Typical 0.05: with +-20 %"
+        " simulation.mass_mismatch the feasible sit-to-stand then converges (|x_perp| ~0.02 at the arrival,"
+        " 0.34-0.90 without).",
+        examples=[0.05],
     )
     hold_compensation: bool = Field(
         default=_SIM.hold_compensation,

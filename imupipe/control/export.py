@@ -10,11 +10,13 @@
   and weighted distance, reduced to the nearest by a chain of ``if_else`` (a table search without indexing);
 * ``K(tau)``: casadi's linear interpolant on the gain table;
 * ``u = K(y, theta)^-1 (v - R)`` (eq. 4.55) with ``M``, ``C qd``, ``G`` of :func:`symbolic_dynamics`
-  (checked against Pinocchio to 1e-10), clipped to the torque limits.
+  (checked against Pinocchio to 1e-10), clipped to the torque limits; with ``mass_scale_input`` the law takes a
+  third input, the body's mass scale over the model's ``s`` (the estimate of
+  :mod:`imupipe.simulation.mass_estimate`, which the embedded side keeps), and returns ``s K^-1 (v - R)``.
 
 The C (no dependency but libm) is written by :func:`imupipe.pipeline.controller_export.export_controller`
 (:func:`imupipe.io.c_export.export_c`); the flat entry point takes ``x = [q, qd]`` (2n) and returns
-``y = [u, tau, x_perp, v]`` (:func:`controller_layout`).
+``y = [u, tau, x_perp, v]`` (:func:`controller_layout`); with ``mass_scale_input``, ``x = [q, qd, mass_scale]``.
 """
 
 from __future__ import annotations
@@ -131,8 +133,18 @@ def _projection_function(controller: TransverseController, name: str) -> ca.Func
     return ca.Function(f"{name}_tau", [th, thd], [final[1, -1]], ["theta", "thetadot"], ["tau"])
 
 
-def controller_function(controller: TransverseController, name: str = "transverse_controller") -> ca.Function:
-    """The controller as ``Function(name, [q, qd], [u, tau, x_perp, v])`` (see the module docstring)."""
+def controller_function(
+    controller: TransverseController, name: str = "transverse_controller", *, mass_scale_input: bool = False
+) -> ca.Function:
+    """The controller as ``Function(name, [q, qd], [u, tau, x_perp, v])`` (see the module docstring).
+
+    Args:
+        controller: The synthesised controller.
+        name: The Function's (and the C entry point's) name.
+        mass_scale_input: Take a third input ``mass_scale`` [-] (the body's masses over the model's, 1: the
+            model) and scale the torque by it, as :meth:`TransverseController.evaluate` does with
+            ``mass_scale``.
+    """
     system = controller.system
     model, vhc = system.model, system.vhc
     n, w = model.n, vhc.theta_weights
@@ -162,7 +174,8 @@ def controller_function(controller: TransverseController, name: str = "transvers
     s_minv = ca.solve(dyn.M(q), s.T).T  # S M^-1 (M symmetric)
     k_mat = ca.horzcat(*[s_minv[:, j] for j in act])
     r = -s_minv @ (dyn.C_qd(q, qd) + dyn.G(q)) - ca.vertcat(*[ddphi[i] for i in others]) * thd**2
-    u = ca.solve(k_mat, v - r)
+    scale = ca.SX.sym("mass_scale")
+    u = scale * ca.solve(k_mat, v - r)
     limits = controller.torque_limit_nm
     u = ca.vertcat(
         *[
@@ -170,29 +183,36 @@ def controller_function(controller: TransverseController, name: str = "transvers
             for i, lim in enumerate(limits)
         ]
     )
-    law = ca.Function(f"{name}_law", [q, qd, tau], [u, x_perp, v])
-    qm, qdm = ca.MX.sym("q", n), ca.MX.sym("qd", n)
+    law = ca.Function(f"{name}_law", [q, qd, tau, scale], [u, x_perp, v])
+    qm, qdm, sm = ca.MX.sym("q", n), ca.MX.sym("qd", n), ca.MX.sym("mass_scale")
     tau_m = _projection_function(controller, name)(_weighted_sum(w, qm), _weighted_sum(w, qdm))
-    u_m, xp_m, v_m = law(qm, qdm, tau_m)
-    return ca.Function(name, [qm, qdm], [u_m, tau_m, xp_m, v_m], ["q", "qd"], ["u", "tau", "x_perp", "v"])
+    u_m, xp_m, v_m = law(qm, qdm, tau_m, sm if mass_scale_input else 1.0)
+    inputs, names = (
+        ([qm, qdm, sm], ["q", "qd", "mass_scale"]) if mass_scale_input else ([qm, qdm], ["q", "qd"])
+    )
+    return ca.Function(name, inputs, [u_m, tau_m, xp_m, v_m], names, ["u", "tau", "x_perp", "v"])
 
 
-def controller_layout(controller: TransverseController) -> dict[str, list[list[object]]]:
+def controller_layout(
+    controller: TransverseController, *, mass_scale_input: bool = False
+) -> dict[str, list[list[object]]]:
     """The flat interface of :func:`controller_function`: ``{"inputs": [...], "outputs": [...]}``, each a list of
-    ``[name, size]`` in order (``x = [q, qd]``, ``y = [u, tau_s, x_perp, v]``)."""
+    ``[name, size]`` in order (``x = [q, qd]`` or ``[q, qd, mass_scale]``, ``y = [u, tau_s, x_perp, v]``)."""
     n, m, k = controller.system.model.n, controller.system.n_inputs, controller.system.n_states
     return {
-        "inputs": [["q", n], ["qd", n]],
+        "inputs": [["q", n], ["qd", n]] + ([["mass_scale", 1]] if mass_scale_input else []),
         "outputs": [["u", m], ["tau_s", 1], ["x_perp", k], ["v", m]],
     }
 
 
-def controller_manifest(controller: TransverseController, name: str) -> dict[str, Any]:
+def controller_manifest(
+    controller: TransverseController, name: str, *, mass_scale_input: bool = False
+) -> dict[str, Any]:
     """What an exported controller's ``NAME.json`` says: entry point, layout, joints, generator, table size."""
     return {
         "name": name,
         "entry_point": f"int {name}_eval(const double* x, double* y)",
-        "layout": controller_layout(controller),
+        "layout": controller_layout(controller, mass_scale_input=mass_scale_input),
         "joints": list(controller.system.model.joint_names),
         "generator": controller.system.vhc.generator,
         "generator_weights": controller.system.vhc.weights_by_joint(),

@@ -137,13 +137,24 @@ class TransverseController:
         yd = np.asarray(qd, float)[others] - vhc.phi(th, 1)[others] * thd
         return tau, np.concatenate([[self.integral(th, thd)], y, yd])
 
-    def evaluate(self, q: np.ndarray, qd: np.ndarray, tau_prev: float | None = None) -> ControlOutput:
-        """The whole control law at ``(q, qd)`` (eq. 4.55, 4.59, 4.76)."""
+    def evaluate(
+        self, q: np.ndarray, qd: np.ndarray, tau_prev: float | None = None, mass_scale: float = 1.0
+    ) -> ControlOutput:
+        """The whole control law at ``(q, qd)`` (eq. 4.55, 4.59, 4.76).
+
+        Args:
+            q: Joint positions (n,) [rad or m].
+            qd: Joint rates (n,) [rad/s or m/s].
+            tau_prev: The previous projection (warm start) [s]; None: the whole orbit.
+            mass_scale: The body's segment masses over the model's, as estimated
+                (:mod:`imupipe.simulation.mass_estimate`) [-]: ``u = s K^-1 (v - R)``, the exact partial feedback
+                linearisation of a plant whose every mass (and inertia) is ``s`` times the model's; 1: the model.
+        """
         tau, x_perp = self.transverse_state(q, qd, tau_prev)
         v = self.gain_table(tau) @ x_perp
         k, r = self.pfl_terms(np.asarray(q, float), np.asarray(qd, float))
         try:
-            u_raw = np.linalg.solve(k, v - r)
+            u_raw = float(mass_scale) * np.linalg.solve(k, v - r)
         except np.linalg.LinAlgError as err:
             raise ModelError(
                 f"controller: K(y, theta) of eq. 4.55 is singular at q = {np.round(q, 6).tolist()}"
@@ -164,6 +175,22 @@ class TransverseController:
         s = self._selector - np.outer(vhc.phi(th, 1)[others], vhc.theta_weights)
         s_minv = s @ model.M_inverse(q)
         return s_minv[:, act], -s_minv @ model.nonlinear_effects(q, qd) - vhc.phi(th, 2)[others] * thd**2
+
+    def offset_rates(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """``yd = qd_O - Phi_O'(theta) thetad`` (n-1,) of a full state (eq. 4.45, 4.59) [rad/s or m/s]."""
+        vhc = self.system.vhc
+        others = self._indices[1]
+        th, thd = float(vhc.theta(q)), float(vhc.theta(qd))
+        return np.asarray(qd, float)[others] - vhc.phi(th, 1)[others] * thd
+
+    def offset_acceleration(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """``ydd`` (n-1,) of a full state with accelerations ``qdd`` (n,): ``S qdd - Phi_O'' thetad^2``
+        (the second derivative of ``y = q_O - Phi_O(theta)``, eq. 4.45, 4.52)."""
+        vhc = self.system.vhc
+        others = self._indices[1]
+        th, thd = float(vhc.theta(q)), float(vhc.theta(qd))
+        s = self._selector - np.outer(vhc.phi(th, 1)[others], vhc.theta_weights)
+        return s @ np.asarray(qdd, float) - vhc.phi(th, 2)[others] * thd**2
 
     def __call__(self, q: np.ndarray, qd: np.ndarray, tau_prev: float | None = None) -> np.ndarray:
         """Actuator efforts ``u`` (n-1,) at ``(q, qd)``."""

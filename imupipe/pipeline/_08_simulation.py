@@ -38,6 +38,7 @@ def run(inputs: SimulationInputs, cfg: Config, out_dir: Path) -> StageResult:
         control_rate_hz=s.control_rate_hz,
         mode=s.mode,
         hold_compensation=s.hold_compensation,
+        mass_estimate_time_constant_s=s.mass_estimate_time_constant_s,
         body_mass_kg=None if cfg.model.urdf else cfg.model.human.mass_kg,
         allow_divergence=True,
     )

@@ -237,13 +237,15 @@ def simulate(
     body_mass_kg: float | None = None,
     allow_divergence: bool = False,
     hold_compensation: bool = False,
+    mass_estimate_time_constant_s: float = 0.0,
 ) -> tuple[Any, dict[str, Any]]:
     """Closed loop of the full nonlinear model from the orbit's start offset by ``perturbation_rad`` on every
     joint, the plant's masses scaled by ``1 + mass_mismatch``; returns the result and ``simulation.json``.
     Torques are compared with the human capacity for ``body_mass_kg`` (None: the torque limits only).
     ``allow_divergence``: a closed loop that leaves the orbit is recorded (``"status": "diverged"``, the reason,
     the time, the distance; the result is the samples up to then, or None) instead of raised.
-    ``hold_compensation``: the sampled loop's half-sample prediction (:class:`~imupipe.simulation.SimulationOptions`)."""
+    ``hold_compensation``: the sampled loop's half-sample prediction; ``mass_estimate_time_constant_s``: the
+    sampled loop's estimate of the body's mass scale (both :class:`~imupipe.simulation.SimulationOptions`)."""
     from imupipe.simulation import ClosedLoopDiverged
     from imupipe.simulation.verdict import closed_loop_verdict
 
@@ -259,6 +261,7 @@ def simulate(
             mode=mode,
             body_mass_kg=body_mass_kg,
             hold_compensation=hold_compensation,
+            mass_estimate_time_constant_s=mass_estimate_time_constant_s,
         )
     except ClosedLoopDiverged as err:
         if not allow_divergence:
@@ -272,10 +275,14 @@ def simulate(
             seed=seed,
             mode=mode,
         )
+        if mass_estimate_time_constant_s:
+            doc["mass_estimate_time_constant_s"] = mass_estimate_time_constant_s
         doc.update(closed_loop_verdict(doc, perturbation_rad))
         return err.partial, _with_validity(doc, artifact.doc)
     doc = {"status": "completed", **result.to_json()}
     doc.update({"perturbation_rad": perturbation_rad, "mass_mismatch": mass_mismatch, "seed": seed})
+    if mass_estimate_time_constant_s:
+        doc["mass_estimate_time_constant_s"] = mass_estimate_time_constant_s
     doc.update(closed_loop_verdict(doc, perturbation_rad))
     return result, _with_validity(doc, artifact.doc)
 

@@ -31,16 +31,24 @@ class ControllerExport:
 
 
 def export_controller(
-    controller: TransverseController, out_dir: str | Path, name: str = "transverse_controller"
+    controller: TransverseController,
+    out_dir: str | Path,
+    name: str = "transverse_controller",
+    *,
+    mass_scale_input: bool = False,
 ) -> ControllerExport:
     """Generate the self-contained C of the controller in ``out_dir`` (plus the JSON manifest ``NAME.json``).
+
+    ``mass_scale_input``: the entry point takes ``x = [q, qd, mass_scale]``, the body's mass scale over the
+    model's (the loop's estimate, :mod:`imupipe.simulation.mass_estimate`, kept by the embedded side), and scales
+    the torque by it (:func:`~imupipe.control.export.controller_function`).
 
     Raises:
         OutputError: the manifest cannot be written (the folder is created by the C export).
     """
     out = Path(out_dir)
-    c_export = export_c(controller_function(controller, name), out, name)
-    manifest = controller_manifest(controller, name)
+    c_export = export_c(controller_function(controller, name, mass_scale_input=mass_scale_input), out, name)
+    manifest = controller_manifest(controller, name, mass_scale_input=mass_scale_input)
     write_json(out / f"{name}.json", manifest)
     return ControllerExport(c_export, manifest["layout"], out / f"{name}.json")
 

@@ -13,7 +13,9 @@ The plant ``M(q) qdd + C(q, qd) qd + G(q) = B u`` (Pinocchio ABA) runs under the
   distance settles at a floor instead of decaying to zero (cart-pendulum: ~4e-3 at 1 kHz, ~0.018 at 250 Hz);
   ``hold_compensation`` (the law evaluated half a sample ahead) restores the continuous decay.
 
-The plant may differ from the controller's model (:func:`~imupipe.simulation.plant.scaled_plant`).
+The plant may differ from the controller's model (:func:`~imupipe.simulation.plant.scaled_plant`); in ``"sampled"``
+mode the loop can measure the body's mass scale and scale the law's torque by it
+(``mass_estimate_time_constant_s``, :mod:`imupipe.simulation.mass_estimate`).
 
 The distance to the orbit is eq. (4.30): ``min_tau ||(q - q*(tau), qd - qd*(tau))||`` (Euclidean, SI units),
 over a polygon through ``distance_points`` samples of the orbit (floor ~1e-8 at the default).
@@ -32,6 +34,7 @@ from imupipe.dynamics.model import PlanarModel
 from imupipe.errors import ConfigError, ImupipeError, SimulationError
 
 from .capacity import within_capacity
+from .mass_estimate import MassScaleEstimate, check_time_constant, regression_terms, update
 from .start import start_departure
 
 #: A finite motion has arrived when its projection is within this fraction of the duration from the end.
@@ -59,6 +62,10 @@ class SimulationOptions:
             wherever the integrator needs it; ``control_rate_hz`` is then unused).
         distance_points: Orbit samples for the distance of eq. (4.30).
         max_distance: Stop with :class:`SimulationError` when the distance to the orbit exceeds this.
+        mass_estimate_time_constant_s: ``"sampled"`` only: time constant [s] of the filtered estimate of the body's
+            mass scale over the model's (:mod:`imupipe.simulation.mass_estimate`, from the measured rates'
+            change under the applied torque), by which the law's torque is scaled; 0: no estimate (the
+            model's masses).
     """
 
     mode: str = "continuous"
@@ -73,6 +80,7 @@ class SimulationOptions:
     samples_per_period: int = 200
     distance_points: int = 4001
     max_distance: float = 10.0
+    mass_estimate_time_constant_s: float = 0.0
 
     def __post_init__(self) -> None:
         if self.periods < 1 or self.control_rate_hz <= 0 or self.substeps < 1:
@@ -84,6 +92,11 @@ class SimulationOptions:
             raise ConfigError(f"simulation.mode: expected 'continuous' or 'sampled', got {self.mode!r}")
         if self.mode == "continuous" and (self.noise_q > 0 or self.noise_qd > 0):
             raise ConfigError("simulation.noise_q / noise_qd: sensor noise needs simulation.mode = 'sampled'")
+        if check_time_constant(self.mass_estimate_time_constant_s) > 0 and self.mode != "sampled":
+            raise ConfigError(
+                "simulation.mass_estimate_time_constant_s: the mass estimate measures the rates' change over a"
+                " control sample and needs simulation.mode = 'sampled'"
+            )
         if self.noise_q < 0 or self.noise_qd < 0:
             raise ConfigError(f"simulation: noise std must be >= 0, got {self.noise_q}, {self.noise_qd}")
 
@@ -107,6 +120,8 @@ class ClosedLoopResult:
         start: The start state against the motion's start (:func:`imupipe.simulation.start.start_departure`:
             the unplanned theta acceleration, centre-of-mass shift, passive-joint gravity torque); None: not
             computed.
+        mass_scale: The estimate of the body's mass scale the law used at each sample (N,) [-]
+            (:mod:`imupipe.simulation.mass_estimate`); None: no estimate (the model's masses).
     """
 
     t_s: np.ndarray
@@ -121,6 +136,7 @@ class ClosedLoopResult:
     capacity_nm: dict[str, float]
     finite: bool = False
     start: dict[str, float] | None = None
+    mass_scale: np.ndarray | None = None
 
     def _per_period(self, values: np.ndarray) -> np.ndarray:
         periods = max(int(round(self.t_s[-1] / self.period_s)), 1)  # a finite motion may arrive early
@@ -162,7 +178,21 @@ class ClosedLoopResult:
             "within_capacity": within_capacity(peak, self.capacity_nm),
             **(self._arrival() if self.finite else {}),
             **({"start": dict(self.start)} if self.start is not None else {}),
+            **(self._mass_scale() if self.mass_scale is not None and self.mass_scale.size else {}),
         }
+
+    def _mass_scale(self) -> dict[str, object]:
+        """``mass_scale_estimate``: the estimate at the last sample, at the arrival (finite motion), its range."""
+        assert self.mass_scale is not None
+        out: dict[str, object] = {
+            "final": float(self.mass_scale[-1]),
+            "min": float(self.mass_scale.min()),
+            "max": float(self.mass_scale.max()),
+        }
+        if self.finite:
+            reached = np.nonzero(self.tau_s >= self.period_s * (1.0 - _ARRIVAL_RTOL))[0]
+            out["at_arrival"] = float(self.mass_scale[int(reached[0]) if reached.size else -1])
+        return {"mass_scale_estimate": out}
 
     def _arrival(self) -> dict[str, object]:
         reached = np.nonzero(self.tau_s >= self.period_s * (1.0 - _ARRIVAL_RTOL))[0]
@@ -370,6 +400,10 @@ def simulate_closed_loop(
     rows_tau: list[float] = []
     rows_xp: list[np.ndarray] = []
     rows_d: list[float] = []
+    rows_s: list[float] = []
+    estimating = opts.mode == "sampled" and opts.mass_estimate_time_constant_s > 0
+    estimate = MassScaleEstimate()
+    last: tuple[np.ndarray, np.ndarray] | None = None  # the previous sample's measured (q, qd)
     caps = capacity_nm or {
         j: float(c) for j, c in zip(controller.actuated_joints, controller.torque_limit_nm, strict=True)
     }
@@ -392,6 +426,7 @@ def simulate_closed_loop(
             capacity_nm=caps,
             finite=controller.kind != "periodic",
             start=start,
+            mass_scale=np.array(rows_s) if estimating else None,
         )
 
     tau_prev: float | None = None
@@ -428,12 +463,15 @@ def simulate_closed_loop(
         if opts.noise_q > 0 or opts.noise_qd > 0:
             meas += np.concatenate([rng.normal(0.0, opts.noise_q, n), rng.normal(0.0, opts.noise_qd, n)])
         now = meas
+        if estimating and last is not None:  # eq. (2) of mass_estimate over the sample just held
+            terms = regression_terms(controller, last, (now[:n], now[n:]), rows_u[-1], dt)
+            estimate = update(estimate, terms, dt, opts.mass_estimate_time_constant_s)
         if compensate:
             nominal = controller.system.model
             qdd = nominal.forward_dynamics(meas[:n], meas[n:], force)
             meas = meas + 0.5 * dt * np.concatenate([meas[n:], qdd])
         try:
-            out = controller.evaluate(meas[:n], meas[n:], tau_prev)
+            out = controller.evaluate(meas[:n], meas[n:], tau_prev, estimate.scale)
             # the record is of the sample's own state: with the compensation the law saw the state half a
             # sample ahead, whose x_perp is not the state's (an exact start would read ~0.02, not 0)
             tau_now, xp_now = (
@@ -456,6 +494,8 @@ def simulate_closed_loop(
         rows_tau.append(tau_now)
         rows_xp.append(xp_now)
         rows_d.append(dist)
+        rows_s.append(estimate.scale)
+        last = (now[:n].copy(), now[n:].copy())
         if finite_motion and tau_now >= controller.period_s * (1.0 - _ARRIVAL_RTOL):
             break  # arrived: past its end a finite motion is not defined (the end is not an equilibrium)
         if step == steps or opts.mode == "continuous":
@@ -469,6 +509,7 @@ def simulate_closed_loop(
             x = x + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
     xs = np.array(rows_x)
     return ClosedLoopResult(
+        mass_scale=np.array(rows_s) if estimating else None,
         t_s=np.array(rows_t),
         q=xs[:, :n],
         qd=xs[:, n:],

@@ -33,9 +33,12 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
         perturbation_rad: The start's offset of every joint [rad], named in the sentence; None: not named.
 
     Returns:
-        ``converging``: True / False, None when the document has no figures to judge.
+        ``converging``: True / False, None when the document has no figures to judge. With a model error
+        (``doc["mass_mismatch"]`` non-zero) the sentence says how much (and, with the loop's mass estimate,
+        ``doc["mass_scale_estimate"]``, what the loop measured).
     """
     start = "" if perturbation_rad is None else f" from {perturbation_rad:g} rad off every joint"
+    start += _model_error(doc)
     if doc.get("status") == "diverged":
         return {
             "converging": False,
@@ -133,3 +136,18 @@ def _push(start: Mapping[str, float] | None) -> str:
         + (f" (alpha {start['alpha_kg_m2']:.3g} kg m^2)" if "alpha_kg_m2" in start else "")
     )
     return " (" + ", ".join(parts) + ")"
+
+
+def _model_error(doc: Mapping[str, Any]) -> str:
+    """``" on a plant whose segment masses are +20 % off the model's (...)"``, or ``""`` without a model error."""
+    mismatch = float(doc.get("mass_mismatch") or 0.0)
+    if not mismatch:
+        return ""
+    text = f" on a plant whose segment masses are {100 * mismatch:+.3g} % off the controller's model"
+    estimate = doc.get("mass_scale_estimate")
+    if isinstance(estimate, Mapping) and "final" in estimate:
+        value = float(estimate.get("at_arrival", estimate["final"]))
+        text += f" (the loop's mass estimate: {value:.3g} x the model's, the truth {1 + mismatch:.3g})"
+    else:
+        text += " (the controller does not estimate it: simulation.mass_estimate_time_constant_s = 0)"
+    return text

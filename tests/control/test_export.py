@@ -81,3 +81,26 @@ def test_compiled_c_equals_python_controller_and_runs_well_under_1_ms(controller
     assert (
         0.0 < per_call_s < 1e-3
     )  # the timer works; 1 ms is the 1 kHz budget, ~100x the 7 us measured in bench_controller
+
+
+def test_the_export_carries_the_mass_scale_as_an_input(controller, tmp_path):
+    """With mass_scale_input the exported law is the Python law's with mass_scale (u = s K^-1 (v - R), clipped), in
+    casadi and compiled to C; without it the layout is the contract's [q, qd]."""
+    fn = controller_function(controller, mass_scale_input=True)
+    assert fn.name_in() == ["q", "qd", "mass_scale"]
+    for s in (0.8, 1.0, 1.25):
+        for q, qd in _states(controller, 5, 4):
+            out = controller.evaluate(q, qd, mass_scale=s)
+            want = np.concatenate([out.u, [out.tau_s], out.x_perp, out.v])
+            got = np.concatenate([np.array(y).ravel() for y in fn(q, qd, s)])
+            np.testing.assert_allclose(got, want, rtol=1e-12, atol=1e-12)
+    export = export_controller(controller, tmp_path, mass_scale_input=True)
+    manifest = json.loads(export.manifest.read_text())
+    assert manifest["layout"]["inputs"] == [["q", 2], ["qd", 2], ["mass_scale", 1]]
+    compiled = compile_controller(export)
+    for q, qd in _states(controller, 5, 5):
+        out = controller.evaluate(q, qd, mass_scale=1.2)
+        want = np.concatenate([out.u, [out.tau_s], out.x_perp, out.v])
+        np.testing.assert_allclose(compiled(np.concatenate([q, qd, [1.2]])), want, rtol=1e-9, atol=1e-9)
+    plain = json.loads(export_controller(controller, tmp_path / "plain").manifest.read_text())
+    assert plain["layout"]["inputs"] == [["q", 2], ["qd", 2]]
