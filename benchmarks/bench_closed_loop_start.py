@@ -34,7 +34,14 @@ the arrival, its largest value, the arrival's shift [s] and the peak torque [N m
   deviation from the fitted path, ``|alpha|`` at its smallest (relative to its scale) and the posture's
   extremes (largest hip flexion, largest knee angle: > 0 is hyperextension) [deg].
 
-Run: ``python benchmarks/bench_closed_loop_start.py [--design] RUN_DIR [RUN_DIR ...]`` (a few seconds per row,
+* ``--mismatch``: model error, every plant segment mass scaled by ``1 + m`` (``simulation.mass_mismatch``): why the
+  plain law does not converge - the nominal torque ``u*`` and the offset at which a proportional law balances the
+  unmatched ``(s - 1) u*`` quasi-statically, ``y = K_y^-1 (s - 1) K u*`` (:func:`quasi_static_offset`) at four
+  instants, and the loop's ``I``, ``|y|``, ``|yd|`` at the arrival - and the loop with the mass estimate
+  (``simulation.mass_estimate_time_constant_s``, :mod:`imupipe.simulation.mass_estimate`) at m = -0.2, -0.1,
+  +0.1, +0.2.
+
+Run: ``python benchmarks/bench_closed_loop_start.py [--design | --mismatch] RUN_DIR [RUN_DIR ...]`` (a few seconds per row,
 10-60 s per design row); the results
 of the three issue-12 trials are in ``benchmarks/CLOSED_LOOP_START.md``.
 """
@@ -64,6 +71,7 @@ from imupipe.dynamics.transverse import transverse_linearisation
 from imupipe.errors import ImupipeError
 from imupipe.pipeline.control_chain import synthesise
 from imupipe.simulation.closed_loop import SimulationOptions, initial_state, simulate_closed_loop
+from imupipe.simulation.perturbed import simulate_perturbed
 from imupipe.simulation.start import start_departure
 
 SEAT_CLEARANCE_M = 0.02  # motion.seat_clearance_m's default
@@ -379,14 +387,82 @@ def design_row(run_dir: Path, label: str, changes: dict[str, Any], offset_rad: f
     _row(f"    every joint +{offset_rad}", lambda: simulate_closed_loop(art.controller, opts))
 
 
+MISMATCHES = (-0.2, -0.1, 0.1, 0.2)
+ESTIMATE_TIME_CONSTANT_S = 0.05  # the typical value of simulation.mass_estimate_time_constant_s
+
+
+def quasi_static_offset(
+    c: TransverseController, t_s: float, mass_scale: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """``(u*, y)`` at orbit time ``t_s``: the nominal torque [N m] and the offset [rad] at which the proportional
+    law ``v = K_y y`` balances a plant ``mass_scale`` times the model (``ydd = v/s + (1 - 1/s) R``, ``R = -K u*``
+    on the orbit, so ``v = (s - 1) K u*``; ``yd``, ``ydd`` and ``I`` held at 0)."""
+    s = c.system
+    th, thd, _ = s.orbit.state(t_s)
+    q, qd = s.vhc.phi(th), s.vhc.phi(th, 1) * thd
+    k, r = c.pfl_terms(q, qd)
+    u_star = np.linalg.solve(k, -r)
+    m = s.n_inputs
+    k_y = c.gain(t_s)[:, 1 : m + 1]
+    return u_star, np.linalg.solve(k_y, (mass_scale - 1.0) * k @ u_star)
+
+
+def mismatch_rows(run_dir: Path) -> None:
+    """The ``--mismatch`` rows of one run (see the module docstring)."""
+    c = load_controller(run_dir)
+    m, period = c.system.n_inputs, c.period_s
+    print(
+        f"[mismatch of {run_dir}] T {period:.2f} s, y = {[c.system.model.joint_names[i] for i in c.system.vhc.other_indices]}"
+    )
+    for frac in (0.0, 0.25, 0.5, 0.9):  # at the end itself K_y is singular (the terminal weight)
+        u_star, y_plus = quasi_static_offset(c, frac * period, 1.2)
+        print(
+            f"  t {frac * period:.2f} s: u* {np.round(u_star, 1).tolist()} N m; at +0.2 the unmatched 0.2 u*"
+            f" balanced by y = {np.round(y_plus, 3).tolist()} rad (at -0.2: the opposite)"
+        )
+
+    def run(mismatch: float, tc: float) -> Any:
+        return simulate_perturbed(
+            c,
+            perturbation_rad=0.02,
+            mass_mismatch=mismatch,
+            periods=1,
+            mode="sampled",
+            mass_estimate_time_constant_s=tc,
+        )
+
+    for mismatch in MISMATCHES:
+        try:
+            res = run(mismatch, 0.0)
+        except ImupipeError as err:
+            print(f"  mismatch {mismatch:+}, the plain law: fails: {str(err)[:140]}")
+        else:
+            d = res.to_json()
+            i = int(np.nonzero(res.tau_s >= period * (1 - 1e-9))[0][0]) if d["arrived"] else -1
+            xp = res.x_perp[i]
+            print(
+                f"  mismatch {mismatch:+}, the plain law: at the arrival I {xp[0]:+.3f}, |y| {np.linalg.norm(xp[1 : m + 1]):.3f},"
+                f" |yd| {np.linalg.norm(xp[m + 1 :]):.3f}"
+            )
+            _row(f"mismatch {mismatch:+}, the plain law", lambda res=res: res)
+        _row(
+            f"mismatch {mismatch:+}, mass estimate T_c {ESTIMATE_TIME_CONSTANT_S} s",
+            lambda mismatch=mismatch: run(mismatch, ESTIMATE_TIME_CONSTANT_S),
+        )
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run_dirs", nargs="+", type=Path, help="finished `imupipe run` output directories")
     parser.add_argument(
         "--design", action="store_true", help="only the feasible-design rows (DESIGNS), on runs with it"
     )
+    parser.add_argument("--mismatch", action="store_true", help="only the model-error rows (mass mismatch)")
     args = parser.parse_args()
     for run_dir in args.run_dirs:
+        if args.mismatch:
+            mismatch_rows(run_dir)
+            continue
         if not args.design:
             report(run_dir)
             continue
