@@ -240,3 +240,31 @@ def test_the_verdict_says_how_much_model_error_the_run_was_tested_with():
         "off the controller's model"
         not in closed_loop_verdict({**doc, "mass_mismatch": 0.0}, 0.02)["verdict"]
     )
+
+
+def test_the_simulation_stage_documents_the_estimate_and_names_the_model_error(human4):
+    """control_chain.simulate (the simulation stage's call) with simulation.mass_estimate_time_constant_s: the
+    document carries the setting, the estimate and a verdict naming both; the config key's default is the
+    library's (0: off) in the run and in the imupipe control spec."""
+    from imupipe.config.schema import SimulationConfig
+    from imupipe.config.spec import SpecSimulationConfig
+    from imupipe.pipeline.control_chain import ControlArtifact, simulate
+
+    art = ControlArtifact(controller=human4, doc={}, solve_time_s=0.0)
+    common = dict(periods=1, perturbation_rad=0.001, mass_mismatch=0.2, seed=0, control_rate_hz=1000.0)
+    _, doc = simulate(art, **common, mass_estimate_time_constant_s=0.05)
+    assert doc["mass_estimate_time_constant_s"] == 0.05 and doc["mass_mismatch"] == 0.2
+    assert doc["mass_scale_estimate"]["at_arrival"] == pytest.approx(1.2, abs=1e-4)
+    assert doc["converging"] is True
+    assert "+20 % off the controller's model (the loop's mass estimate: 1.2 x the model's" in doc["verdict"]
+    _, plain = simulate(art, **common)
+    assert "mass_scale_estimate" not in plain and "mass_estimate_time_constant_s" not in plain
+    assert "does not estimate it" in plain["verdict"]
+    assert (
+        SimulationConfig().mass_estimate_time_constant_s
+        == SimulationOptions().mass_estimate_time_constant_s
+        == 0
+    )
+    assert SpecSimulationConfig().mass_estimate_time_constant_s == 0
+    with pytest.raises(ConfigError, match="needs simulation.mode = 'sampled'"):
+        simulate(art, **common, mode="continuous", mass_estimate_time_constant_s=0.05)
