@@ -56,7 +56,12 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
             }
         ok = x1 < x0
         what = "converges" if ok else "does not converge within the motion"
-        tail = "" if ok else _advice(x0, delay, float(doc.get("period_s", 0.0)), doc.get("start"))
+        tail = (
+            ""
+            if ok
+            else _model_error_advice(doc)
+            or _advice(x0, delay, float(doc.get("period_s", 0.0)), doc.get("start"))
+        )
         return {
             "converging": ok,
             "verdict": f"the finite motion{start} {what}: |x_perp| {x0:.3g} at the start, {x1:.3g} at the"
@@ -151,3 +156,21 @@ def _model_error(doc: Mapping[str, Any]) -> str:
     else:
         text += " (the controller does not estimate it: simulation.mass_estimate_time_constant_s = 0)"
     return text
+
+
+def _model_error_advice(doc: Mapping[str, Any]) -> str:
+    """The verdict's tail for a plant off the model that the loop does not estimate; ``""`` otherwise.
+
+    Every segment mass ``s`` times the model's leaves ``(s - 1)`` of the law's torque unmatched, which the
+    transverse LQR's proportional gains balance only with a standing offset ``y``
+    (:mod:`imupipe.simulation.mass_estimate`).
+    """
+    mismatch = float(doc.get("mass_mismatch") or 0.0)
+    if not mismatch or isinstance(doc.get("mass_scale_estimate"), Mapping):
+        return ""
+    return (
+        f": the law leaves {100 * abs(mismatch):.3g} % of the torque it commands unmatched on this plant (mostly"
+        " gravity), which its proportional gains balance only with a standing offset of the joints from the"
+        " motion; simulation.mass_estimate_time_constant_s (e.g. 0.05 s) has the sampled loop measure the body's"
+        " mass scale and match it"
+    )

@@ -232,6 +232,11 @@ def test_the_verdict_says_how_much_model_error_the_run_was_tested_with():
     }
     plain = closed_loop_verdict(doc, 0.02)["verdict"]
     assert "-20 % off the controller's model" in plain and "does not estimate" in plain
+    assert (
+        "leaves 20 % of the torque it commands unmatched" in plain
+        and "mass_estimate_time_constant_s" in plain
+    )
+    assert "runs the body ahead" not in plain  # the model error is the cause named, not the start's push
     est = closed_loop_verdict({**doc, "mass_scale_estimate": {"final": 0.8, "at_arrival": 0.7995}}, 0.02)
     assert "mass estimate: 0.799 x the model's, the truth 0.8" in est["verdict"]
     diverged = closed_loop_verdict({"status": "diverged", "reason": "x", "mass_mismatch": 0.1}, 0.02)
