@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import os
+import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -121,6 +123,48 @@ def sha256_file(path: str | Path) -> str:
         for block in iter(lambda: fh.read(1 << 20), b""):
             h.update(block)
     return h.hexdigest()
+
+
+#: A file changed less than this long before it was hashed is hashed again each time [ns]: file times come from a
+#: coarse clock (a few ms), so a rewrite of the same size in the same tick would keep the stamp (git's "racily
+#: clean" entries).
+_RACY_NS = 1_000_000_000
+
+#: File identity (inode, size [bytes], mtime and ctime [ns]) -> its sha256, for the inputs this process hashed.
+_INPUT_DIGESTS: dict[str, tuple[tuple[int, int, int, int], str]] = {}
+
+
+def file_stamp(path: str | Path) -> tuple[int, int, int, int]:
+    """What changes when a file is written, replaced or appended to: (inode, size [bytes], mtime [ns], ctime [ns]).
+    no ordinary tool sets ctime back, so an unchanged stamp is unchanged content short of a disk fault."""
+    st = os.stat(path)
+    return st.st_ino, st.st_size, st.st_mtime_ns, st.st_ctime_ns
+
+
+def input_sha256(path: str | Path) -> str:
+    """:func:`sha256_file` of an input file, hashed once per process while its :func:`file_stamp` stays the same.
+
+    A run hashes its inputs for the expected cache keys, for each stage's key and for the provenance: an hour of
+    four sensors is ~190 MB, ~0.15 s a pass. A file whose stamp changed is hashed again."""
+    key = str(path)
+    stamp = file_stamp(path)
+    known = _INPUT_DIGESTS.get(key)
+    if known is not None and known[0] == stamp:
+        return known[1]
+    digest = sha256_file(path)
+    settled = time.time_ns() - max(stamp[2], stamp[3]) > _RACY_NS
+    if settled and file_stamp(path) == stamp:  # not written while hashed: the digest is that stamp's content
+        _INPUT_DIGESTS[key] = (stamp, digest)
+    return digest
+
+
+def input_changed(path: str | Path, digest: str) -> bool:
+    """Whether an input file no longer has ``digest`` (gone, or other bytes): re-hashed only when its
+    :func:`file_stamp` differs from the one it was hashed with (a touch that keeps the bytes is no change)."""
+    try:
+        return input_sha256(path) != digest
+    except OSError:
+        return True
 
 
 def files_of(path: str | Path) -> list[Path]:

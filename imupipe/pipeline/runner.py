@@ -19,7 +19,7 @@ from imupipe.config import Config, config_hash
 from imupipe.errors import ConfigError, ImupipeError, InputFormatError, OutputError
 from imupipe.io.atomic import ensure_dir, remove_leftovers, write_json
 from imupipe.pipeline import STAGE_NAMES, Stage, stages
-from imupipe.pipeline.base import sha256_file
+from imupipe.pipeline.base import input_changed, input_sha256
 from imupipe.pipeline.cache import StageCache, remove_outputs, stage_key
 from imupipe.pipeline.folder import (
     RRD,
@@ -216,7 +216,7 @@ def _run_stage(run: _Run, stage: Stage) -> StageRecord:
         say(f"  {name:<11} {status}: {why}")
         cache.discard(name)  # its files were written for another run
         return StageRecord(name, stage.description, status, reason=why)
-    files = {str(p): sha256_file(p) for p in stage.input_files(run.cfg)}
+    files = {str(p): input_sha256(p) for p in stage.input_files(run.cfg)}
     run.input_sha.update(files)
     key = _key(stage, run.dump, run.keys, files)
     t0 = time.perf_counter()
@@ -268,7 +268,7 @@ def _failed(run: _Run, stage: Stage, err: ImupipeError) -> StageRecord:
 def _changed_input(files: dict[str, str]) -> str | None:
     """The first input file whose content is not the one hashed before the stage read it, or None."""
     for path, digest in files.items():
-        if not Path(path).is_file() or sha256_file(path) != digest:
+        if not Path(path).is_file() or input_changed(path, digest):
             return path
     return None
 
@@ -304,7 +304,7 @@ def stage_keys(cfg: Config) -> dict[str, str]:
     dump = cfg.model_dump(mode="json")
     keys: dict[str, str] = {}
     for stage in stages():
-        files = {str(p): sha256_file(p) for p in stage.input_files(cfg)}
+        files = {str(p): input_sha256(p) for p in stage.input_files(cfg)}
         keys[stage.name] = _key(stage, dump, keys, files)
     return keys
 
@@ -319,7 +319,7 @@ def expected_keys(cfg: Config) -> dict[str, str | None]:
         if stage.enabled(cfg) or any(n not in keys for n in stage.needs):
             out[stage.name] = None
             continue
-        files = {str(p): sha256_file(p) for p in stage.input_files(cfg)}
+        files = {str(p): input_sha256(p) for p in stage.input_files(cfg)}
         keys[stage.name] = _key(stage, dump, keys, files)
         out[stage.name] = keys[stage.name]
     return out
