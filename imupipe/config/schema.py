@@ -24,6 +24,7 @@ from imupipe.config.interaction import (
 from imupipe.config.quality import QualityConfig
 from imupipe.config.sensing import AnglesConfig, FusionConfig, InputConfig
 from imupipe.control.constraint_choice import DEFAULT_MIN_RATE_FLOOR_RAD_S
+from imupipe.control.feasible import DEFAULT_MAX_INTERVALS, DEFAULT_N_INTERVALS
 from imupipe.control.feasible_rom import DEFAULT_ROM_DEG
 from imupipe.control.synthesis import build_controller_problem
 from imupipe.motion.generator import GeneratorParams, choose_generator
@@ -402,6 +403,21 @@ class ControlConfig(_Section):
         description="[-] With Q empty, the LQR weight on every yd (the offsets' rates) of the feasible motion (see"
         " feasible_y_weight). Q given: unused.",
         examples=[30.0],
+    )
+    feasible_n_intervals: int = Field(
+        default=DEFAULT_N_INTERVALS,
+        ge=8,
+        description="[-] Collocation intervals (Hermite-Simpson) of the theta grid of the feasible VHC's first solve.",
+        examples=[60],
+    )
+    feasible_max_intervals: int = Field(
+        default=DEFAULT_MAX_INTERVALS,
+        ge=8,
+        description="[-] When ipopt converges but the path fails a check between the grid points (range of motion,"
+        " alpha = 0, the integrated orbit's thetad^2 against the collocation's), the grid is doubled and solved"
+        " again up to this many intervals (each doubling cuts the collocation error ~16x); = feasible_n_intervals:"
+        " no refinement. A 60-Hz 5xSTS momentum rise failed the check at 60 intervals (0.018 > 0.001).",
+        examples=[240],
     )
 
     @model_validator(mode="after")

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem
+from imupipe.control.feasible import FeasibleVhc, FeasibleVhcProblem, solve_refined
 from imupipe.dynamics.fitted_constraint import FittedConstraint
 from imupipe.dynamics.model import PlanarModel
 from imupipe.dynamics.recorded_phases import recorded_motion
@@ -61,6 +61,9 @@ class FeasibleSettings:
             (:mod:`imupipe.control.feasible_rom`); ``{}``: none.
         y_weight, yd_weight: With ``control.Q`` empty, the LQR weights on every ``y`` and every ``yd`` of the
             feasible motion's transverse state ``[I, y, yd]`` (``I`` weighs 1) [-] (:func:`feasible_q_weights`).
+        n_intervals: Collocation intervals of the first solve [-].
+        max_intervals: Most intervals the grid is doubled to while the solution fails a check between its
+            points [-] (:func:`imupipe.control.feasible.solve_refined`).
     """
 
     degree: int | None
@@ -73,6 +76,8 @@ class FeasibleSettings:
     rom_deg: Mapping[str, Sequence[float]]
     y_weight: float
     yd_weight: float
+    n_intervals: int
+    max_intervals: int
 
 
 @dataclass(frozen=True)
@@ -168,7 +173,7 @@ def feasible_constraint(
 
     Raises:
         ModelError: The recorded phases do not move the generator (and no minimum rate is set), or the problem
-            has no solution (:meth:`FeasibleVhcProblem.solve`).
+            has no solution (:meth:`FeasibleVhcProblem.solve`, refined by :func:`~imupipe.control.feasible.solve_refined`).
     """
     s = settings
     polys = fitted.polynomials()
@@ -195,8 +200,9 @@ def feasible_constraint(
         max_rate_rad_s=max_rate,
         generator_weights=None if fitted.is_joint_generator else fitted.weights_by_joint(),
         rom_deg=s.rom_deg,
+        n_intervals=s.n_intervals,
     )
-    result = problem.solve()
+    result = solve_refined(problem, s.max_intervals)
     block = result.to_json()
     block["fitted_vhc_polynomials"] = {j: _trimmed(v) for j, v in polys.items()}
     block["recorded"] = {

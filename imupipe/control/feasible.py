@@ -24,8 +24,10 @@ slower; checked against Pinocchio):
   local error O(h^5), global O(h^4) in the grid step h).
 * Constraints: ``sign * alpha >= alpha_margin * alpha_scale`` at nodes and midpoints (``alpha_scale`` the
   median of ``|M(Phi)_p| |Phi'|`` along the fitted path, so alpha cannot cancel); ``Y_0 = start_rate^2``;
-  ``Y >= min_rate^2`` at every other node and midpoint (a monotonic motion; not in the first interval from
-  rest, nor in the last with ``end_at_rest``, where ``Y_N = 0``); optionally ``Y <= max_rate^2``; at a rest
+  ``Y >= min_rate^2`` at every other node and midpoint (a monotonic motion), lowered near a rest end to the
+  ``2 min_rest_accel |theta - theta_rest|`` of a motion accelerating from it (:func:`~imupipe.control.feasible_nlp.y_floor`:
+  the same motion on every grid; not in the first interval's midpoint from rest, nor in the last interval with
+  ``end_at_rest``, where ``Y_N = 0``); optionally ``Y <= max_rate^2``; at a rest
   end ``|thetadd| = |dY/dtheta| / 2 >= min_rest_accel`` towards the motion (else the optimum sits the rest end on
   an equilibrium, ``gamma = 0``, which takes an unbounded time to leave).
 * Objective: the mean over the range and over the joints of ``(Phi_j - Phi_fit_j)^2`` [deg^2], exact in the
@@ -47,6 +49,7 @@ the range; otherwise :class:`~imupipe.errors.ModelError`.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -71,6 +74,23 @@ from imupipe.dynamics.orbit import integrate_orbit
 from imupipe.dynamics.reduced import VirtualConstraint, reduced_dynamics
 from imupipe.dynamics.singular import singular_points
 from imupipe.errors import ImupipeError, ModelError
+
+#: Collocation intervals of a first solve, and the most a refinement doubles them to (:func:`solve_refined`).
+DEFAULT_N_INTERVALS = 60
+DEFAULT_MAX_INTERVALS = 240
+
+
+class CollocationError(ModelError):
+    """ipopt converged but the solution fails a check between the grid points (range of motion, ``alpha = 0``,
+    ``thetad^2`` of the integrated orbit against ``Y``): a finer grid may pass it (:func:`solve_refined`).
+
+    Attributes:
+        attempt: The converged solution that failed the check (a refinement starts from it).
+    """
+
+    def __init__(self, message: str, attempt: Attempt) -> None:
+        super().__init__(message)
+        self.attempt = attempt
 
 
 @dataclass(frozen=True, eq=False)
@@ -126,7 +146,7 @@ class FeasibleVhcProblem:
     min_rate_rad_s: float = 0.05
     max_rate_rad_s: float | None = None
     min_rest_accel_rad_s2: float = 1.0
-    n_intervals: int = 60
+    n_intervals: int = DEFAULT_N_INTERVALS
     regularisation: float = 1e-4
     duration_guess_s: float = 2.0
     max_iter: int = 1000
@@ -232,8 +252,11 @@ class FeasibleVhcProblem:
         ]
         return float(np.median(vals))
 
-    def solve(self) -> FeasibleVhc:
+    def solve(self, warm: Attempt | None = None) -> FeasibleVhc:
         """Solve for each allowed sign of alpha, keep the closest converged path, check it (module doc).
+
+        ``warm``: a converged solution of this problem on another grid: only its sign of alpha is solved, started
+        from it (:func:`solve_refined`).
 
         Raises:
             ModelError: ipopt converges for no sign (the message names the largest constraint violations), or
@@ -251,8 +274,14 @@ class FeasibleVhcProblem:
                     f"feasible VHC: {self._what()}: the generator's fitted range leaves its range of motion"
                     f" ({outside[0].describe()}; {own[0].describe()}, control.feasible_rom_deg)"
                 )
-        signs = (self.alpha_sign,) if self.alpha_sign is not None else (1, -1)
-        attempts: list[Attempt] = solve_signs(self, [int(s) for s in signs])
+        signs = (
+            (warm.sign,)
+            if warm is not None
+            else (self.alpha_sign,)
+            if self.alpha_sign is not None
+            else (1, -1)
+        )
+        attempts: list[Attempt] = solve_signs(self, [int(s) for s in signs], warm)
         ok = [a for a in attempts if a.success]
         if not ok:
             tried = "; ".join(a.describe() for a in attempts)
@@ -374,6 +403,31 @@ class FeasibleVhc:
         }
 
 
+def solve_refined(problem: FeasibleVhcProblem, max_intervals: int = DEFAULT_MAX_INTERVALS) -> FeasibleVhc:
+    """``problem.solve()``, with the grid doubled while the solution fails a check between its points
+    (:class:`CollocationError`: Hermite-Simpson's error falls ~16x per doubling), up to ``max_intervals``.
+
+    Raises:
+        ModelError: The problem's own refusals (no solution, bad settings) at once; the last check that failed,
+            naming every grid tried, when ``max_intervals`` is reached.
+    """
+    tried: list[int] = []
+    current, warm = problem, None
+    while True:
+        tried.append(current.n_intervals)
+        try:
+            return current.solve(warm)
+        except CollocationError as err:
+            if 2 * current.n_intervals > max_intervals:
+                grids = ", ".join(str(n) for n in tried)
+                raise CollocationError(
+                    f"{err} (with {grids} collocation intervals; a larger control.feasible_max_intervals may pass)",
+                    err.attempt,
+                ) from err
+            warm = err.attempt
+        current = dataclasses.replace(current, n_intervals=2 * current.n_intervals)
+
+
 def nearest_feasible_vhc(
     model: PlanarModel,
     generator: str,
@@ -430,16 +484,18 @@ def _result(problem: FeasibleVhcProblem, best: Attempt, attempts: list[Attempt])
     outside = rom_excesses(vhc, problem.limits, (lo, hi), ROM_CHECK_TOL_DEG)
     if outside:
         worst = max(outside, key=lambda e: e.excess_deg)
-        raise ModelError(
+        raise CollocationError(
             f"feasible VHC: {what}: ipopt converged ({best.status}, alpha {'>' if best.sign > 0 else '<'} 0) but"
             f" the path leaves the range of motion between grid points: {worst.describe()}"
-            " (control.feasible_rom_deg); increase n_intervals"
+            " (control.feasible_rom_deg)",
+            best,
         )
     if points:
         where = ", ".join(f"{p.theta:.4g}" for p in points)
-        raise ModelError(
+        raise CollocationError(
             f"feasible VHC: {what}: ipopt converged ({best.status}) but alpha = 0 between grid points at"
-            f" {problem.generator} = {where} rad; increase n_intervals"
+            f" {problem.generator} = {where} rad",
+            best,
         )
     try:
         orbit = integrate_orbit(
@@ -461,9 +517,10 @@ def _result(problem: FeasibleVhcProblem, best: Attempt, attempts: list[Attempt])
     floor = max(problem.min_rate_rad_s, 1e-9)
     rel, rel_y = _rate_difference(orbit, th, sq, problem.direction, floor)
     if not rel_y <= problem.check_tol:
-        raise ModelError(
+        raise CollocationError(
             f"feasible VHC: {what}: the integrated orbit's thetad^2 differs from the collocation's Y"
-            f" by {rel_y:.3g} (relative) > {problem.check_tol:.3g}; increase n_intervals"
+            f" by {rel_y:.3g} (relative) > {problem.check_tol:.3g}",
+            best,
         )
     return FeasibleVhc(
         problem=problem,

@@ -130,8 +130,12 @@ def solve_for_sign(problem: FeasibleVhcProblem, sign: int) -> Attempt:
     return solve_signs(problem, (sign,))[0]
 
 
-def solve_signs(problem: FeasibleVhcProblem, signs: Sequence[int]) -> list[Attempt]:
-    """Solve the programme for each sign of alpha in ``signs``, each started from the fitted coefficients.
+def solve_signs(
+    problem: FeasibleVhcProblem, signs: Sequence[int], warm: Attempt | None = None
+) -> list[Attempt]:
+    """Solve the programme for each sign of alpha in ``signs``, each started from the fitted coefficients, or from
+    ``warm``: a solution of the same problem on a coarser grid (its coefficients, its ``Y`` interpolated onto
+    this grid's nodes), as a refinement starts (:func:`imupipe.control.feasible.solve_refined`).
 
     The programme is built and handed to ipopt once (the sign is a parameter of it): building it (the casadi
     graph expanded, its exact Hessian derived) costs about as much as one solve. The joint functions
@@ -144,12 +148,31 @@ def solve_signs(problem: FeasibleVhcProblem, signs: Sequence[int]) -> list[Attem
         One :class:`Attempt` per sign, in order; ``time_s`` of the first includes the building.
     """
     t0 = time.perf_counter()
-    nlp = _build(problem)
+    nlp = _build(problem, warm)
     out = []
     for sign in signs:
         out.append(_solve(problem, nlp, int(sign), t0))
         t0 = time.perf_counter()
     return out
+
+
+def y_floor(problem: FeasibleVhcProblem, theta: np.ndarray, h: float) -> np.ndarray:
+    """The least ``Y = thetad^2`` [(rad/s)^2] at each grid point ``theta`` [rad]: ``min_rate^2``, but near a rest
+    end the rate of a motion that accelerates at ``min_rest_accel`` from it, ``2 a |theta - theta_rest|``.
+
+    A motion from rest cannot move at ``min_rate`` at once: a floor of ``min_rate^2`` from the first node on asked
+    for ``thetadd >= min_rate^2 / (2 h)``, so the programme's solution depended on the grid (a fast 5xSTS rise,
+    min_rate 0.63 rad/s, asked 7.9 rad/s^2 at 60 intervals; a finer grid made it infeasible). With
+    ``min_rest_accel`` 0 the ramp is one interval long (that older floor).
+    """
+    ymin = problem.min_rate_rad_s**2
+    a = problem.min_rest_accel_rad_s2 if problem.min_rest_accel_rad_s2 > 0 else ymin / (2.0 * abs(h))
+    floor = np.full(theta.size, ymin)
+    if problem.start_rate_rad_s**2 < ymin:
+        floor = np.minimum(floor, 2.0 * a * np.abs(theta - problem.theta_start))
+    if problem.end_at_rest:
+        floor = np.minimum(floor, 2.0 * a * np.abs(problem.theta_end - theta))
+    return floor
 
 
 @dataclass(frozen=True)
@@ -169,10 +192,11 @@ class _Programme:
     initial: tuple[tuple[Any, np.ndarray], ...]
     shape: tuple[int, int]
     hi_node: int
+    y_floor: np.ndarray
 
 
-def _build(problem: FeasibleVhcProblem) -> _Programme:
-    """The programme of the module doc, with ``sign`` a parameter."""
+def _build(problem: FeasibleVhcProblem, warm: Attempt | None = None) -> _Programme:
+    """The programme of the module doc, with ``sign`` a parameter; started from ``warm`` when given."""
     import casadi as ca
 
     model = problem.model
@@ -188,6 +212,7 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
     h = (problem.theta_end - problem.theta_start) / n_int
     scale = problem.alpha_scale()
     fit = problem.fitted_legendre()
+    start = fit if warm is None else warm.legendre
     y0 = problem.start_rate_rad_s**2
     ymin = problem.min_rate_rad_s**2
 
@@ -198,7 +223,7 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
     coef = opti.variable(len(others), d + 1)
     y = opti.variable(n_int + 1)
     s = opti.variable(n_int + 1)
-    initial: list[tuple[Any, np.ndarray]] = [(coef, fit)]
+    initial: list[tuple[Any, np.ndarray]] = [(coef, start)]
     rows0: list[Any] = []
     rows1: list[Any] = []
     rows2: list[Any] = []
@@ -213,7 +238,7 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
             for k, (rows, v) in enumerate(((rows0, v0), (rows1, v1), (rows2, v2))):
                 opti.subject_to(z[k, :] == ca.mtimes(coef[r, :], ca.DM(v.T)))
                 rows.append(z[k, :])
-            initial.append((z, np.vstack([v0 @ fit[r], v1 @ fit[r], v2 @ fit[r]])))
+            initial.append((z, np.vstack([v0 @ start[r], v1 @ start[r], v2 @ start[r]])))
     if not fitted.is_joint_generator:  # Phi_e = (theta - sum_O w_j Phi_j) / w_e: w^T Phi = theta exactly
         for rows in (rows0, rows1, rows2):
             rows[elim] = (rows[elim] - sum(float(w[i]) * rows[i] for i in others if w[i] != 0.0)) / float(
@@ -241,14 +266,15 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
     if rom_rows:
         opti.subject_to(rom >= 0)
     opti.subject_to(y[0] == y0)
+    floor = y_floor(problem, th, h)
     lo_node = 1
     hi_node = n_int if problem.end_at_rest else n_int + 1
     if hi_node > lo_node:
-        opti.subject_to(y[lo_node:hi_node] >= ymin)
+        opti.subject_to(y[lo_node:hi_node] >= ca.DM(floor[::2][lo_node:hi_node]))
     mid_lo = 0 if y0 >= ymin else 1
     mid_hi = n_int - 1 if problem.end_at_rest else n_int
     if mid_hi > mid_lo:
-        opti.subject_to(y_mid[mid_lo:mid_hi] >= ymin)
+        opti.subject_to(y_mid[mid_lo:mid_hi] >= ca.DM(floor[1::2][mid_lo:mid_hi]))
     if problem.end_at_rest:
         opti.subject_to(y[-1] == 0)
         # thetadd = (dY/dtheta) / 2; decelerating: the rate falls along the direction of motion
@@ -274,6 +300,9 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
     y_guess[0] = y0
     if problem.end_at_rest:
         y_guess[-1] = 0.0
+    if warm is not None:  # the coarse solution's Y at this grid's nodes
+        coarse = np.linspace(problem.theta_start, problem.theta_end, warm.y.size)
+        y_guess = np.interp(th[::2] * problem.direction, coarse * problem.direction, warm.y)
     initial += [(y, y_guess), (s, np.gradient(y_guess, h))]
     opti.solver(
         "ipopt",
@@ -301,6 +330,7 @@ def _build(problem: FeasibleVhcProblem) -> _Programme:
         tuple(initial),
         (len(others), d + 1),
         hi_node,
+        floor[::2],
     )
 
 
@@ -311,7 +341,6 @@ def _solve(problem: FeasibleVhcProblem, nlp: _Programme, sign: int, t0: float) -
     for var, value in nlp.initial:
         opti.set_initial(var, value)
     y0 = problem.start_rate_rad_s**2
-    ymin = problem.min_rate_rad_s**2
     with native_interrupts() as signals:  # casadi turns Ctrl-C into a failed solve: never a result
         try:
             sol = opti.solve()
@@ -337,7 +366,7 @@ def _solve(problem: FeasibleVhcProblem, nlp: _Programme, sign: int, t0: float) -
     # Y_0 = 0 (from rest) or Y_N = 0 (at rest), e.g. -6e-34; anything further below stays for the check
     yv[(yv < 0.0) & (yv >= -_CONSTR_TOL)] = 0.0
     hi_node = nlp.hi_node
-    inside = yv[1:hi_node] if hi_node > 1 else np.zeros(0)
+    inside = (yv - nlp.y_floor)[1:hi_node] if hi_node > 1 else np.zeros(0)
     sv = np.asarray(val(nlp.s), float).ravel()
     rest = []
     if y0 == 0.0:
@@ -348,7 +377,7 @@ def _solve(problem: FeasibleVhcProblem, nlp: _Programme, sign: int, t0: float) -
         violations["rest-end |dY/dtheta| >= 2 min_rest_accel [rad/s^2]"] = float(max(0.0, *rest))
     if problem.max_rate_rad_s is not None:
         violations["Y <= max_rate^2 [(rad/s)^2]"] = float(max(0.0, np.max(yv) - problem.max_rate_rad_s**2))
-    violations["Y >= min_rate^2 [(rad/s)^2]"] = float(max(0.0, ymin - np.min(inside))) if inside.size else 0.0
+    violations["Y >= min_rate^2 [(rad/s)^2]"] = float(max(0.0, -np.min(inside))) if inside.size else 0.0
     return Attempt(
         sign,
         success,
