@@ -60,16 +60,22 @@ def displacement_m(time_s: np.ndarray, acc_mps2: np.ndarray, start_index: int, s
     )
     out = np.full(cols.shape[1], np.nan)
     for j in range(cols.shape[1]):
-        a = cols[:, j]
-        fin = np.isfinite(a)
-        if t.size < 3 or fin.sum() < max(3, t.size // 2):
-            continue
-        a = np.interp(t, t[fin], a[fin])
-        dt = np.diff(t)
-        vel = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * dt)])
-        vel -= vel[-1] * (t - t[0]) / (t[-1] - t[0])
-        out[j] = float(np.sum(0.5 * (vel[1:] + vel[:-1]) * dt))
+        vel = _rest_to_rest_velocity(t, cols[:, j])
+        if vel is not None:
+            out[j] = float(np.sum(0.5 * (vel[1:] + vel[:-1]) * np.diff(t)))
     return out if acc.ndim == 2 else float(out[0])  # type: ignore[return-value]
+
+
+def _rest_to_rest_velocity(t: np.ndarray, acc_mps2: np.ndarray) -> np.ndarray | None:
+    """(M,) velocity [m/s] from (M,) acceleration, zero at both ends (the trapezoidal integral minus its straight
+    line); missing samples interpolated; None when fewer than half are finite."""
+    fin = np.isfinite(acc_mps2)
+    if t.size < 3 or fin.sum() < max(3, t.size // 2):
+        return None
+    a = np.interp(t, t[fin], acc_mps2[fin])
+    vel = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * np.diff(t))])
+    vel -= vel[-1] * (t - t[0]) / (t[-1] - t[0])
+    return vel
 
 
 def height_change_m(
@@ -78,3 +84,26 @@ def height_change_m(
     """Height change [m] of a sensor from sample ``start_index`` to ``stop_index - 1``, at rest at both, from its
     upward acceleration (N,) [m/s^2] (:func:`displacement_m`); NaN when fewer than half the samples are finite."""
     return float(displacement_m(time_s, vertical_acc_mps2, start_index, stop_index))
+
+
+def one_way_height_change_m(
+    time_s: np.ndarray, vertical_acc_mps2: np.ndarray, start_index: int, stop_index: int, min_change_m: float
+) -> float:
+    """:func:`height_change_m`, or NaN when the sensor both rises and falls by ``min_change_m`` [m] or more
+    between the two rests: such a movement holds more than one transition (a 5xSTS done without a still moment
+    between its seated rests goes up and down five times), and its net change is the double integration's drift,
+    not a posture cue.
+
+    The path integrates the velocity of :func:`displacement_m`; its largest rise and fall come from its running
+    minimum and maximum.
+    """
+    t = np.asarray(time_s, dtype=float)[start_index:stop_index]
+    vel = _rest_to_rest_velocity(t, np.asarray(vertical_acc_mps2, dtype=float)[start_index:stop_index])
+    if vel is None:
+        return float("nan")
+    path = np.concatenate([[0.0], np.cumsum(0.5 * (vel[1:] + vel[:-1]) * np.diff(t))])
+    rise = float(np.max(path - np.minimum.accumulate(path)))
+    fall = float(np.max(np.maximum.accumulate(path) - path))
+    if rise >= min_change_m and fall >= min_change_m:
+        return float("nan")
+    return height_change_m(time_s, vertical_acc_mps2, start_index, stop_index)

@@ -45,7 +45,7 @@ import numpy as np
 from ..conventions import GRAVITY_MPS2
 from ..errors import CalibrationError
 from ..fusion.still import runs_of_true, still_samples
-from .heights import height_change_m
+from .heights import one_way_height_change_m
 from .params import AnglesParams
 from .posture import Posture
 from .reference import UPRIGHT_INSTANTS, StaticWindow, instants_window, upright_half_width
@@ -134,9 +134,14 @@ def _span(t: np.ndarray, run: tuple[int, int]) -> str:
 
 
 def _movement_heights(
-    t: np.ndarray, runs: list[tuple[int, int]], vertical_acc_by_sensor: dict[str, np.ndarray]
+    t: np.ndarray,
+    runs: list[tuple[int, int]],
+    vertical_acc_by_sensor: dict[str, np.ndarray],
+    min_rise_m: float,
 ) -> list[dict[str, Any]]:
-    """Per movement between consecutive still runs: its span [s] and each sensor's height change [m]."""
+    """Per movement between consecutive still runs: its span [s] and each sensor's height change [m] (NaN when the
+    movement is too long, or the sensor goes both up and down by ``min_rise_m``: several transitions,
+    :func:`~imupipe.kinematics.heights.one_way_height_change_m`)."""
     margin = int(round(REST_MARGIN_S / float(np.median(np.diff(t)))))
     out = []
     for (a0, b0), (a1, b1) in zip(runs[:-1], runs[1:], strict=True):
@@ -144,7 +149,7 @@ def _movement_heights(
         hi = a1 + min(margin, (b1 - a1) // 2)
         too_long = t[a1] - t[b0 - 1] > MAX_MOVEMENT_S
         heights = {
-            name: float("nan") if too_long else height_change_m(t, acc, lo, hi)
+            name: float("nan") if too_long else one_way_height_change_m(t, acc, lo, hi, min_rise_m)
             for name, acc in vertical_acc_by_sensor.items()
         }
         out.append({"start_s": float(t[b0 - 1]), "end_s": float(t[a1]), "height_change_m": heights})
@@ -292,7 +297,7 @@ def _height_cue(
     t: np.ndarray, runs: list[tuple[int, int]], vertical: dict[str, np.ndarray], params: AnglesParams
 ) -> tuple[dict[str, Any], list[PostureClass] | None]:
     """The height changes between the still runs and the still runs' postures (None when the cue is too weak)."""
-    movements = _movement_heights(t, runs, vertical)
+    movements = _movement_heights(t, runs, vertical, params.static_min_rise_m)
     mobility = {
         name: max(
             (abs(m["height_change_m"][name]) for m in movements if np.isfinite(m["height_change_m"][name])),

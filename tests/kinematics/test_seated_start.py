@@ -12,8 +12,9 @@ from imupipe.errors import CalibrationError, ConfigError
 from imupipe.fusion import fuse_trial
 from imupipe.io.trial import read_trial
 from imupipe.kinematics import AnglesParams, compute_angles
+from imupipe.kinematics.heights import height_change_m
 from imupipe.kinematics.reference import UPRIGHT_INSTANTS
-from imupipe.kinematics.static import STANDING_AFTER_SEATED, height_change_m
+from imupipe.kinematics.static import STANDING_AFTER_SEATED
 from imupipe.synth import SynthConfig, generate_trial, write_trial
 from imupipe.synth.config import default_sensors
 

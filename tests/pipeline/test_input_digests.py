@@ -38,7 +38,9 @@ def test_a_settled_file_is_hashed_once_and_its_digest_is_its_content(
     assert not base.input_changed(f, first)
 
 
-def test_an_appended_or_replaced_file_is_hashed_again(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_an_appended_or_replaced_file_is_hashed_again(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     calls = _counting(monkeypatch)
     monkeypatch.setattr(base, "_RACY_NS", 0)
     f = tmp_path / "a.txt"
@@ -55,7 +57,9 @@ def test_an_appended_or_replaced_file_is_hashed_again(tmp_path: Path, monkeypatc
     assert len(calls) == 3  # the first hash, one after the append (then from the memo), one after the rename
 
 
-def test_a_file_written_moments_ago_is_hashed_every_time(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+def test_a_file_written_moments_ago_is_hashed_every_time(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
     calls = _counting(monkeypatch)  # _RACY_NS as shipped: a file changed within it is never remembered
     f = tmp_path / "a.txt"
     f.write_bytes(b"1\t0.5\n")
