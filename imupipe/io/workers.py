@@ -9,6 +9,8 @@ given), do not depend on the thread count.
 
 from __future__ import annotations
 
+import ctypes
+import functools
 import os
 from collections.abc import Callable, Sequence
 from concurrent.futures import ThreadPoolExecutor
@@ -16,7 +18,7 @@ from typing import TypeVar
 
 import pandas as pd
 
-__all__ = ["MAX_WORKERS", "THREADED_MAX_BYTES", "beside", "map_ordered", "worker_count"]
+__all__ = ["LARGE_READ_BYTES", "MAX_WORKERS", "beside", "map_ordered", "release_free_memory", "worker_count"]
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -26,12 +28,14 @@ B = TypeVar("B")
 #: Most threads a read runs its pieces in (pandas' parallel reader stops at 6).
 MAX_WORKERS = 4
 
-#: Largest read [bytes] whose pieces run in threads; a larger one runs them in order. Each thread allocates
-#: its buffers in a malloc arena of its own that keeps them after the read: on a 60-minute 4-sensor recording
-#: (187 MB of exports) the threaded read raised the process's peak up to the fusion stage from 915 to 1245 MB
-#: and slowed the next stage (fusion 2.7 -> 4.3 s), for a read of 1-2 s in a run of 26 s. Below this size
-#: (about 15 minutes of four 9-axis sensors at 100 Hz) the threads shorten the read and the arenas stay small.
-THREADED_MAX_BYTES = 64 * 2**20
+#: A read larger than this [bytes] is a large one (about 15 minutes of four 9-axis sensors at 100 Hz): its pieces
+#: still run in threads, and the free memory of the threads' malloc arenas goes back to the system when they end
+#: (:func:`release_free_memory`). glibc gives each thread an arena of its own that keeps its freed buffers: a
+#: 60-minute 4-sensor recording (187 MB of exports) read in threads without the release raised the process's peak
+#: up to the fusion stage from 915 to 1245 MB, so large reads ran in one thread (ingest 1.0-1.3 s). With the release
+#: the threaded read of that recording takes 0.54-0.67 s and the run's peak is that of the one-thread read
+#: (1.33-1.35 GB, 2 cores).
+LARGE_READ_BYTES = 64 * 2**20
 
 
 def worker_count(n_tasks: int) -> int:
@@ -51,24 +55,46 @@ def worker_count(n_tasks: int) -> int:
 def map_ordered(
     fn: Callable[[T], R], items: Sequence[T], *, workers: int | None = None, n_bytes: int = 0
 ) -> list[R]:
-    """``[fn(x) for x in items]`` computed in ``workers`` threads (None: :func:`worker_count`); in order, in this
-    thread, when the read is larger than :data:`THREADED_MAX_BYTES` (``n_bytes``: the data the pieces read or
-    place [bytes]; 0: unknown, small).
+    """``[fn(x) for x in items]`` computed in ``workers`` threads (None: :func:`worker_count`), in order; after the
+    threads of a read larger than :data:`LARGE_READ_BYTES` (``n_bytes``: the data the pieces read or place
+    [bytes]; 0: unknown, small), their arenas' free memory is released (:func:`release_free_memory`).
 
     Raises:
         Exception: Whatever ``fn`` raises for the first failing item in the order of ``items`` (the items not
             started by then are not computed).
     """
     n = worker_count(len(items)) if workers is None else max(1, min(workers, len(items)))
-    if n <= 1 or n_bytes > THREADED_MAX_BYTES:
+    if n <= 1:
         return [fn(x) for x in items]
-    with ThreadPoolExecutor(max_workers=n, thread_name_prefix="imupipe-read") as pool:
-        futures = [pool.submit(fn, x) for x in items]
-        try:
-            return [f.result() for f in futures]
-        finally:
-            for f in futures:
-                f.cancel()
+    try:
+        with ThreadPoolExecutor(max_workers=n, thread_name_prefix="imupipe-read") as pool:
+            futures = [pool.submit(fn, x) for x in items]
+            try:
+                return [f.result() for f in futures]
+            finally:
+                for f in futures:
+                    f.cancel()
+    finally:
+        if n_bytes > LARGE_READ_BYTES:
+            release_free_memory()
+
+
+def release_free_memory() -> bool:
+    """Give the free memory of every malloc arena back to the system (glibc's ``malloc_trim(0)``, a few ms);
+    False where there is no glibc (nothing to do: other allocators return memory themselves or not at all)."""
+    trim = _malloc_trim()
+    if trim is None:
+        return False
+    trim(0)
+    return True
+
+
+@functools.cache
+def _malloc_trim() -> Callable[[int], int] | None:
+    try:
+        return ctypes.CDLL(None).malloc_trim  # type: ignore[no-any-return]
+    except (OSError, AttributeError):  # pragma: no cover - not glibc
+        return None
 
 
 def beside(background: Callable[[], A], foreground: Callable[[], B]) -> tuple[B, A]:

@@ -81,7 +81,7 @@ def read_with_arrow(
     ``threads``: Arrow parses in its own thread pool, in blocks of :data:`_ARROW_THREADED_BLOCK_BYTES` (the
     values are the same; a file read alone on idle CPUs; off, one block in this thread, as when the files of a
     trial are read in threads of their own). Arrow allocates from its own memory pool, so its threads leave no
-    malloc arenas behind (:data:`~imupipe.io.workers.THREADED_MAX_BYTES`)."""
+    malloc arenas behind (:data:`~imupipe.io.workers.LARGE_READ_BYTES`)."""
     if pa is None or (raw.find(b"\r", h.data_start) >= 0 and not _only_crlf(raw)):
         return None  # no Arrow, or a lone CR (Arrow would take it for a line break)
     try:

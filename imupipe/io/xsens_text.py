@@ -25,7 +25,7 @@ from imupipe.errors import XsensFormatError
 from imupipe.io.plausible import mask_record
 from imupipe.io.record import SensorRecord
 from imupipe.io.sync import counter_from_column, unwrap_counter
-from imupipe.io.workers import THREADED_MAX_BYTES, map_ordered, worker_count
+from imupipe.io.workers import LARGE_READ_BYTES, map_ordered, worker_count
 from imupipe.io.xsens_block import LineNumbers, drop_cut_last_line, read_with_arrow, read_with_pandas
 from imupipe.io.xsens_columns import (
     COLUMN_GROUPS,
@@ -219,7 +219,7 @@ def read_export(path: str | os.PathLike[str], *, arrow_threads: bool = False) ->
 def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
     """:func:`read_export` of each file, in the order given, read in threads (:mod:`~imupipe.io.workers`: Arrow's
     parse and most of numpy's work release the GIL), as ``pandas.read_csv`` parses with threads of its own. When
-    the files together exceed :data:`~imupipe.io.workers.THREADED_MAX_BYTES` they are read one after the other in
+    the files together exceed :data:`~imupipe.io.workers.LARGE_READ_BYTES` they are read one after the other in
     this thread, each parsed by Arrow in its own threads (whose memory pool keeps no malloc arenas): the parse
     stays parallel and its cost linear in the recording's length. Each file is read alone, so the records are
     those of one thread.
@@ -228,7 +228,7 @@ def read_exports(paths: Sequence[str | os.PathLike[str]]) -> list[SensorRecord]:
         XsensFormatError: As :func:`read_export`, for the first file in ``paths`` that fails.
     """
     n_bytes = sum(_size_bytes(p) for p in paths)
-    if n_bytes > THREADED_MAX_BYTES:
+    if n_bytes > LARGE_READ_BYTES:
         arrow_threads = worker_count(2) > 1
         return [read_export(p, arrow_threads=arrow_threads) for p in paths]
     return map_ordered(read_export, paths, n_bytes=n_bytes)

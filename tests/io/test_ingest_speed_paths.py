@@ -94,21 +94,59 @@ def test_map_ordered_keeps_the_order_and_raises_the_first_failure_in_order():
     assert map_ordered(slow_square, [], workers=3) == []
 
 
-def test_a_read_larger_than_the_bound_runs_in_this_thread_in_order():
-    """Above THREADED_MAX_BYTES the pieces run in the calling thread (the threads' malloc arenas would keep an
-    hour-long recording's buffers); at or below it, in threads; the results are the same either way."""
+def test_a_large_read_runs_in_threads_and_gives_the_arenas_free_memory_back(monkeypatch):
+    """Above LARGE_READ_BYTES the pieces still run in threads, and the arenas' free memory is released once they
+    end (also when a piece fails); at or below it nothing is released; the results are the same either way."""
     import threading
 
-    from imupipe.io.workers import THREADED_MAX_BYTES
+    from imupipe.io import workers
+
+    released: list[str] = []
+    monkeypatch.setattr(workers, "release_free_memory", lambda: released.append("trim") or True)
 
     def name_and_square(x: int) -> tuple[str, int]:
         return threading.current_thread().name, x * x
 
-    big = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=THREADED_MAX_BYTES + 1)
-    assert {n for n, _ in big} == {threading.current_thread().name}
-    small = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=THREADED_MAX_BYTES)
-    assert all(n.startswith("imupipe-read") for n, _ in small)
+    big = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=workers.LARGE_READ_BYTES + 1)
+    assert all(n.startswith("imupipe-read") for n, _ in big) and released == ["trim"]
+    small = map_ordered(name_and_square, list(range(6)), workers=3, n_bytes=workers.LARGE_READ_BYTES)
+    assert all(n.startswith("imupipe-read") for n, _ in small) and released == ["trim"]
     assert [v for _, v in big] == [v for _, v in small] == [x * x for x in range(6)]
+
+    def fails(x: int) -> int:
+        raise ValueError(f"item {x}")
+
+    with pytest.raises(ValueError, match="item 0"):
+        map_ordered(fails, [0, 1], workers=2, n_bytes=workers.LARGE_READ_BYTES + 1)
+    assert released == ["trim", "trim"]
+
+
+def test_the_release_returns_memory_to_the_system():
+    """glibc's malloc_trim: freed blocks of a thread's arena no longer count in the process's resident memory."""
+    import threading
+
+    from imupipe.io.workers import release_free_memory
+
+    def rss_kb() -> int:
+        with open("/proc/self/status") as fh:
+            return next(int(line.split()[1]) for line in fh if line.startswith("VmRSS:"))
+
+    kept: list[bytearray] = []
+
+    def churn() -> None:
+        # blocks below any mmap threshold (they live in this thread's arena), touched, then freed but the last:
+        # it holds the arena's top, so free() alone gives nothing back
+        blocks = [bytearray(b"x" * 60_000) for _ in range(1000)]
+        kept.append(blocks[-1])
+        del blocks
+
+    worker = threading.Thread(target=churn)
+    worker.start()
+    worker.join()
+    before = rss_kb()
+    assert release_free_memory()
+    assert rss_kb() < before - 20_000  # of the ~60 MB freed, most goes back
+    assert len(kept[0]) == 60_000
 
 
 @settings(max_examples=60, deadline=None)
@@ -269,7 +307,7 @@ def test_exports_parsed_by_arrow_in_its_threads_equal_the_ones_parsed_in_one_blo
         return original(raw, h, threads=threads)
 
     monkeypatch.setattr(xsens_text, "read_with_arrow", spy)
-    monkeypatch.setattr(xsens_text, "THREADED_MAX_BYTES", 0)
+    monkeypatch.setattr(xsens_text, "LARGE_READ_BYTES", 0)
     monkeypatch.setattr(xsens_text, "worker_count", lambda n: min(n, 2))
     chunked = read_exports(files)
     assert calls == [True] * len(files)
