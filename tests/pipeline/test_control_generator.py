@@ -104,7 +104,7 @@ def test_the_fitted_plan_starts_where_the_user_says_or_at_the_start_of_the_fitte
     demo = VirtualConstraint.from_polynomials(model.joint_names, "knee", DEMO_POLYS)
     fitted = FittedConstraint(demo, DEMO_RANGE)
     feasible = FeasibleSettings(
-        None, False, 0.05, None, 0.25, 0.25, None, {}, 1e3, 30.0
+        None, False, 0.05, None, 0.25, 0.25, None, {}, 1e3, 30.0, 60, 240
     )  # not used by the fitted constraint
 
     def plan(start: OrbitStart):
