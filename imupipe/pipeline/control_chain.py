@@ -284,6 +284,35 @@ def simulate(
     if mass_estimate_time_constant_s:
         doc["mass_estimate_time_constant_s"] = mass_estimate_time_constant_s
     doc.update(closed_loop_verdict(doc, perturbation_rad))
+    if (
+        doc.get("converging") is False
+        and "transverse_norm_at_arrival" in doc
+        and mode == "sampled"
+        and not hold_compensation
+        and perturbation_rad != 0
+    ):
+        # which part is the offset's: the same loop from the exact start shows what the hold alone leaves
+        try:
+            exact = closed_loop(
+                artifact,
+                periods=periods,
+                perturbation_rad=0.0,
+                mass_mismatch=mass_mismatch,
+                seed=seed,
+                control_rate_hz=control_rate_hz,
+                mode=mode,
+                body_mass_kg=body_mass_kg,
+                mass_estimate_time_constant_s=mass_estimate_time_constant_s,
+            ).to_json()
+            doc["exact_start"] = {
+                "control_rate_hz": control_rate_hz,
+                "arrived": exact.get("arrived", False),
+                "transverse_norm_at_arrival": exact.get("transverse_norm_at_arrival"),
+                "max_abs_torque_nm": exact.get("max_abs_torque_nm"),
+            }
+        except ClosedLoopDiverged as err:
+            doc["exact_start"] = {"control_rate_hz": control_rate_hz, "arrived": False, "diverged": str(err)}
+        doc.update(closed_loop_verdict(doc, perturbation_rad))
     return result, _with_validity(doc, artifact.doc)
 
 

@@ -23,6 +23,11 @@ EARLY_FRACTION = 0.2
 #: the hold, not the controller [-].
 HOLD_FLOOR = 0.03
 
+#: A finite motion that does not converge is blamed on the sampled hold when the same loop from the motion's exact
+#: start (``simulation.json`` ``exact_start``) arrives with at least this fraction of the perturbed loop's
+#: ``|x_perp|``: the offset then adds little to what the hold alone leaves [-].
+HOLD_SHARE = 0.5
+
 
 def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None = None) -> dict[str, Any]:
     """``{"converging": bool | None, "verdict": sentence}`` of a ``simulation.json`` document.
@@ -60,6 +65,7 @@ def closed_loop_verdict(doc: Mapping[str, Any], perturbation_rad: float | None =
             ""
             if ok
             else _model_error_advice(doc)
+            or _hold_advice(doc, x1)
             or _advice(x0, delay, float(doc.get("period_s", 0.0)), doc.get("start"))
         )
         return {
@@ -117,6 +123,25 @@ def _advice(x0: float, delay_s: float, period_s: float, start: Mapping[str, floa
     return (
         ": the start lies outside the region where the linear design holds (a smaller"
         " simulation.perturbation_rad, or other control.Q / control.R weights)"
+    )
+
+
+def _hold_advice(doc: Mapping[str, Any], x_arrival: float) -> str:
+    """The verdict's tail when the sampled hold, not the start's offset, leaves the arrival's ``|x_perp|``: the
+    same loop from the exact start (``doc["exact_start"]``, :func:`imupipe.pipeline.control_chain.simulate`)
+    arrives with at least :data:`HOLD_SHARE` of it; ``""`` otherwise or without that run."""
+    exact = doc.get("exact_start")
+    if not isinstance(exact, Mapping) or not exact.get("arrived", False):
+        return ""
+    x_exact = float(exact.get("transverse_norm_at_arrival", 0.0))
+    if not x_exact >= HOLD_SHARE * x_arrival:
+        return ""
+    rate = exact.get("control_rate_hz")
+    at = f" at {float(rate):g} Hz" if rate else ""
+    return (
+        f": from the motion's exact start the same sampled loop arrives at |x_perp| {x_exact:.3g}, so the"
+        f" zero-order hold{at} leaves it, not the start's offset (simulation.hold_compensation = true evaluates"
+        " the law half a sample ahead; a higher simulation.control_rate_hz lowers it)"
     )
 
 

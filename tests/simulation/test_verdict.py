@@ -112,3 +112,51 @@ def test_a_converging_motion_has_no_advice():
     }
     out = closed_loop_verdict(doc)
     assert out["converging"] is True and out["verdict"].endswith("(1 s early)")
+
+
+def _failing(exact: dict | None) -> dict:
+    doc = {
+        "status": "completed",
+        "arrived": True,
+        "transverse_norm_initial": 0.11,
+        "transverse_norm_at_arrival": 0.158,
+        "arrival_delay_s": -0.33,
+        "period_s": 1.19,
+    }
+    if exact is not None:
+        doc["exact_start"] = exact
+    return doc
+
+
+def test_a_loop_whose_exact_start_arrives_as_far_off_is_blamed_on_the_hold():
+    """The momentum rise with arms forward (5xSTS, seed 308): from +0.02 0.11 -> 0.158, from the exact start
+    0 -> 0.156 at 1 kHz: the hold, not the offset (with simulation.hold_compensation the loop converges)."""
+    out = closed_loop_verdict(
+        _failing({"arrived": True, "transverse_norm_at_arrival": 0.156, "control_rate_hz": 1000.0}), 0.02
+    )
+    assert out["converging"] is False
+    assert out["verdict"].endswith(
+        "(0.33 s early): from the motion's exact start the same sampled loop arrives at |x_perp| 0.156, so the"
+        " zero-order hold at 1000 Hz leaves it, not the start's offset (simulation.hold_compensation = true"
+        " evaluates the law half a sample ahead; a higher simulation.control_rate_hz lowers it)"
+    )
+
+
+@pytest.mark.parametrize(
+    "exact",
+    [
+        None,
+        {
+            "arrived": True,
+            "transverse_norm_at_arrival": 0.004,
+            "control_rate_hz": 1000.0,
+        },  # the hold adds little
+        {"arrived": False, "diverged": "closed loop: distance to the orbit 11 > 10"},
+    ],
+)
+def test_otherwise_the_verdict_names_the_start(exact):
+    out = closed_loop_verdict(_failing(exact), 0.02)
+    assert out["converging"] is False
+    assert (
+        "zero-order hold" not in out["verdict"] and "runs the body ahead through the motion" in out["verdict"]
+    )
