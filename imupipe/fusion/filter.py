@@ -6,8 +6,8 @@ covariance (packed) and the attitude/bias block ``A`` and process noise of each 
 ``F = [[I, A], [0, I]]``.
 
 Time steps are real: ``dt_k = t_k - t_{k-1}``. Rows without a sample (``has_sample[k]`` False) get no
-measurement update; the caller fills their gyro rate (linear interpolation between the neighbouring samples), so
-a gap is bridged by prediction over the elapsed time.
+measurement update; the caller fills their gyro rate (:mod:`imupipe.fusion.bridge`: a cubic through the samples on
+both sides of a short gap), so a gap is bridged by prediction over the elapsed time.
 """
 
 from __future__ import annotations

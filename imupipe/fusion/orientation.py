@@ -15,6 +15,7 @@ import numpy as np
 
 from imupipe.errors import CalibrationError, ConfigError, ImupipeError
 from imupipe.fusion import filter as F
+from imupipe.fusion.bridge import interval_rates
 from imupipe.fusion.filter import allocate_forward, forward_pass
 from imupipe.fusion.initial import StaticInit, initialise_from_static
 from imupipe.fusion.noise import heading_variance, tilt_noise
@@ -26,28 +27,6 @@ from imupipe.io.streams import SyncedSensor, SyncedTrial
 
 #: Heading of the horizontal magnetic field in each supported global frame [rad].
 HEADING_OF_NORTH_RAD = {"NWU": 0.0, "ENU": 0.5 * math.pi, "unknown": 0.0}
-
-
-def _interval_rates(
-    time_s: np.ndarray, has_sample: np.ndarray, gyr: np.ndarray, dt_nominal_s: float
-) -> np.ndarray:
-    """The rate used for the step into each row [rad/s] (N, 3).
-
-    A sample's rate stands for the interval ending at it (the MTw outputs the mean rate over the sample
-    interval). Rows without a sample get the rate interpolated linearly in time between the gap's ends; a step
-    longer than 1.5 nominal steps (rows removed altogether) uses the mean of the rates at its two ends.
-    """
-    missing = ~has_sample
-    long_step = np.flatnonzero(np.diff(time_s) > 1.5 * dt_nominal_s) + 1
-    if not missing.any() and not long_step.size:
-        return gyr
-    out = np.where(has_sample[:, None], gyr, 0.0)
-    if missing.any():
-        for i in range(3):
-            out[missing, i] = np.interp(time_s[missing], time_s[has_sample], gyr[has_sample, i])
-    if long_step.size:
-        out[long_step] = 0.5 * (out[long_step] + out[long_step - 1])
-    return out
 
 
 def _stats(sums: np.ndarray, bias_final: np.ndarray, init: StaticInit, use_mag: bool) -> dict[str, Any]:
@@ -132,7 +111,7 @@ def fuse_sensor(
     start = int(np.argmax(has_sample))
     stop = n - int(np.argmax(has_sample[::-1]))
     dt_nominal_s = float(np.median(np.diff(t[: min(n, 2001)]))) if n > 1 else 1.0
-    gyr_rows = _interval_rates(t, has_sample, gyr, dt_nominal_s)
+    gyr_rows = interval_rates(t, has_sample, gyr, dt_nominal_s)
     init = initialise_from_static(t, has_sample, acc, gyr, mag if use_mag else None, params, heading_ref_rad)
     fw = allocate_forward(n, start, stop)
     sums = np.zeros(F.N_SUMS)

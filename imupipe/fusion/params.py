@@ -4,7 +4,7 @@ The defaults come from the MTw Awinda datasheet (gyroscope noise density 0.01 de
 10 deg/h; accelerometer noise density 200 ug/sqrt(Hz)) plus modelling terms a datasheet cannot give: how much
 body acceleration the accelerometer sees during slow human motion, how well the magnetometer gives the heading
 indoors, how far the field may deviate from the one seen at the static start before a sample is rejected, and
-how wrong an interpolated rate may be across a dropout. The same values are used for every sensor of a trial;
+how wrong a bridged rate may be across a dropout. The same values are used for every sensor of a trial;
 none is fitted to a recording.
 """
 
@@ -46,8 +46,8 @@ class FusionParams:
             2e-5: the bias may wander ~0.03 deg/s (1 sigma) over 10 min, ten times the MTw's 10 deg/h in-run
             stability, to allow for thermal drift.
         gap_rate_std_rad_s: Std of the error of the rate assumed across a gap [rad/s] (rows without a sample are
-            bridged with the rate interpolated linearly between the gap's ends; a single long step uses the mean
-            of its end rates). The error is taken constant over the gap, so the attitude std grows to
+            bridged with the cubic through the two samples on each side of the gap, a straight line past 0.5 s,
+            :mod:`imupipe.fusion.bridge`; a single long step uses the mean of its end rates). The error is taken constant over the gap, so the attitude std grows to
             value * gap duration: 0.1 rad/s (~6 deg/s, smooth human motion) gives 2.9 deg after a 0.5 s dropout.
             0 trusts the bridged rate fully.
         acc_noise_density_mps2_rthz: Accelerometer white-noise density [m/s^2/sqrt(Hz)]; MTw: 200 ug/sqrt(Hz).
