@@ -4,6 +4,8 @@ Per scenario (``imupipe.synth.presets``) and seeds 101-108, the library chain of
 angles (synth -> MT exports -> ``read_trial`` -> ``fuse_trial`` -> ``compute_angles``), with:
 
 * ``default``: every error source on;
+* ``no_drops``: no dropped packets (what is left of the drops' share is the difference to ``default``: the bridge
+  of the fusion, :mod:`imupipe.fusion.bridge`, and the measurements a dropped row does not have);
 * ``no_artefact_rotation`` / ``only_artefact_rotation``: the skin artefact (the one source that matters, see
   ``ACCURACY.md``'s budget) off, or alone;
 * ``clean``: no error source at all: what is left is the method's own error;
@@ -36,7 +38,14 @@ from imupipe.synth import SynthConfig, generate_trial, preset, write_trial
 from imupipe.synth.calibration import write_calibration_recording
 
 KEYS = ("shank", "thigh", "trunk", "arm", "ankle", "knee", "hip", "shoulder")
-VARIANTS = ("default", "no_artefact_rotation", "only_artefact_rotation", "clean", "calibration_recording")
+VARIANTS = (
+    "default",
+    "no_drops",
+    "no_artefact_rotation",
+    "only_artefact_rotation",
+    "clean",
+    "calibration_recording",
+)
 SCENARIOS = ("5xSTS", "5xSTS_arms_forward", "30s_chair_stand")
 SEEDS = tuple(range(101, 109))
 

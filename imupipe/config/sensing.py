@@ -238,7 +238,7 @@ class FusionConfig(_Section):
         ge=0,
         description="[rad/s] Std of the rate assumed across a gap of at most 0.5 s (the cubic through two "
         "samples on each side); 0: trust the cubic fully.",
-        examples=[0.03],
+        examples=[0.05],
     )
     gyro_bias_random_walk_rad_s2_rthz: float = Field(
         default=_FUSION.gyro_bias_random_walk_rad_s2_rthz,

@@ -17,8 +17,8 @@ mean), the cubic's angle error over a gap is smaller than the line's on average 
 past 0.5 s, where neither knows the motion: gaps longer than :data:`CUBIC_MAX_GAP_S` keep the straight line.
 
 The filter takes the bridged rate's error as constant over a gap, of std ``FusionParams.short_gap_rate_std_rad_s``
-on a cubic's gap (0.03 rad/s: its mean error is 0.4-1.2 deg/s up to 0.3 s, the same trials) and
-``FusionParams.gap_rate_std_rad_s`` on a line's (0.1 rad/s): :func:`gap_rate_variance`. Trusting the cubic as
+on a cubic's gap (0.05 rad/s: its mean error is 0.4-1.2 deg/s up to 0.3 s and 2-6 deg/s at 0.3-0.5 s, the same
+trials) and ``FusionParams.gap_rate_std_rad_s`` on a line's (0.1 rad/s): :func:`gap_rate_variance`. Trusting the cubic as
 little as the line let the smoother spread a gap's correction over the neighbouring rests (a constant 0.05 deg
 on the trunk's seated rests of one synthetic 5xSTS seed, where the cubic itself missed by 0.02 deg).
 """

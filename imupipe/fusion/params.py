@@ -52,9 +52,11 @@ class FusionParams:
             value * gap duration: 0.1 rad/s (~6 deg/s, smooth human motion) gives 2.9 deg after a 0.5 s dropout.
             0 trusts the bridged rate fully.
         short_gap_rate_std_rad_s: The same for a gap of at most 0.5 s, bridged with the cubic through the two
-            samples on each side [rad/s]. 0.03 (1.7 deg/s): the cubic's mean error over a gap of the synthetic
+            samples on each side [rad/s]. 0.05 (2.9 deg/s): the cubic's mean error over a gap of the synthetic
             chair rises, against the rates measured without the drop, is 0.4-1.2 deg/s up to 0.3 s (the bursts of
-            a few packets a radio link drops) and 2-6 deg/s at 0.3-0.5 s; 0 trusts the cubic fully.
+            a few packets a radio link drops) and 2-6 deg/s at 0.3-0.5 s; one std for all its gaps must not be
+            overconfident on the longest (an overconfident bridge slows the correction after the gap). 0 trusts
+            the cubic fully.
         acc_noise_density_mps2_rthz: Accelerometer white-noise density [m/s^2/sqrt(Hz)]; MTw: 200 ug/sqrt(Hz).
         acc_motion_std_mps2: Std of the body (non-gravitational) acceleration seen during slow human motion
             [m/s^2], per horizontal axis, taken as white: the floor of the accelerometer measurement noise.
@@ -102,7 +104,7 @@ class FusionParams:
     gyro_scale_std: float = 0.003
     gyro_bias_random_walk_rad_s2_rthz: float = 2e-5
     gap_rate_std_rad_s: float = 0.1
-    short_gap_rate_std_rad_s: float = 0.03
+    short_gap_rate_std_rad_s: float = 0.05
     acc_noise_density_mps2_rthz: float = 200e-6 * STANDARD_GRAVITY_MPS2
     acc_motion_std_mps2: float = 0.5
     acc_adaptive_gain: float = 1.0
