@@ -13,8 +13,9 @@ The cubic extrapolates the rate's slope at both ends into the gap, which holds w
 time over which a movement's angular acceleration changes. Against the measured rates of the same synthetic
 trials without drops (5xSTS with arms forward and 30-s chair stand, seeds 101-108, bursts of 8 and 20 samples
 mean), the cubic's angle error over a gap is smaller than the line's on average in every gap-length class up to
-0.5 s (0.10 -> 0.03 deg at 0.05-0.1 s, 1.5 -> 0.2 deg at 0.2-0.3 s, 9 -> 2.4 deg at 0.3-0.5 s) and no better than it
-past 0.5 s, where neither knows the motion: gaps longer than :data:`CUBIC_MAX_GAP_S` keep the straight line.
+0.5 s (0.10-0.18 -> 0.03-0.05 deg at 0.05-0.1 s, 1.1-2.9 -> 0.2-0.4 deg at 0.2-0.3 s, 3.5-9 -> 0.4-2.4 deg at
+0.3-0.5 s) and not consistently better past 0.5 s (5-30 deg for either: neither knows the motion): gaps longer
+than :data:`CUBIC_MAX_GAP_S` keep the straight line.
 
 The filter takes the bridged rate's error as constant over a gap, of std ``FusionParams.short_gap_rate_std_rad_s``
 on a cubic's gap (0.05 rad/s: its mean error is 0.4-1.2 deg/s up to 0.3 s and 2-6 deg/s at 0.3-0.5 s, the same
