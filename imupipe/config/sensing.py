@@ -229,16 +229,9 @@ class FusionConfig(_Section):
     gap_rate_std_rad_s: float = Field(
         default=_FUSION.gap_rate_std_rad_s,
         ge=0,
-        description="[rad/s] Std of the rate assumed across a gap of dropped packets longer than 0.5 s (the "
-        "line between its ends) or a long step; 0: trust the bridged rate fully.",
+        description="[rad/s] Std of the rate assumed across a gap of dropped packets; 0: trust the "
+        "interpolated rate fully.",
         examples=[0.1],
-    )
-    short_gap_rate_std_rad_s: float = Field(
-        default=_FUSION.short_gap_rate_std_rad_s,
-        ge=0,
-        description="[rad/s] Std of the rate assumed across a gap of at most 0.5 s (the cubic through two "
-        "samples on each side); 0: trust the cubic fully.",
-        examples=[0.05],
     )
     gyro_bias_random_walk_rad_s2_rthz: float = Field(
         default=_FUSION.gyro_bias_random_walk_rad_s2_rthz,

@@ -15,13 +15,9 @@ trials without drops (5xSTS with arms forward and 30-s chair stand, seeds 101-10
 mean), the cubic's angle error over a gap is smaller than the line's on average in every gap-length class up to
 0.5 s (0.10-0.18 -> 0.03-0.05 deg at 0.05-0.1 s, 1.1-2.9 -> 0.2-0.4 deg at 0.2-0.3 s, 3.5-9 -> 0.4-2.4 deg at
 0.3-0.5 s) and not consistently better past 0.5 s (5-30 deg for either: neither knows the motion): gaps longer
-than :data:`CUBIC_MAX_GAP_S` keep the straight line.
-
-The filter takes the bridged rate's error as constant over a gap, of std ``FusionParams.short_gap_rate_std_rad_s``
-on a cubic's gap (0.05 rad/s: its mean error is 0.4-1.2 deg/s up to 0.3 s and 2-6 deg/s at 0.3-0.5 s, the same
-trials) and ``FusionParams.gap_rate_std_rad_s`` on a line's (0.1 rad/s): :func:`gap_rate_variance`. Trusting the cubic as
-little as the line let the smoother spread a gap's correction over the neighbouring rests (a constant 0.05 deg
-on the trunk's seated rests of one synthetic 5xSTS seed, where the cubic itself missed by 0.02 deg).
+than :data:`CUBIC_MAX_GAP_S` keep the straight line. The error the filter assumes for any bridged rate stays
+``FusionParams.gap_rate_std_rad_s`` (a smaller one for the cubic's gaps brings every issue-12 trial to its
+no-drops angles, but costs the standard trial: benchmarks/ANGLE_BUDGET.md).
 """
 
 from __future__ import annotations
@@ -79,9 +75,11 @@ def bridge_rates(time_s: np.ndarray, has_sample: np.ndarray, gyr: np.ndarray) ->
     rows = np.flatnonzero(~has_sample)
     if samples.size < 2:
         return np.repeat(gyr[samples[:1]], rows.size, axis=0)
-    after, left, right = _bracketing(samples, rows)
-    short = time_s[right] - time_s[left] <= CUBIC_MAX_GAP_S
     n = has_sample.size
+    after = np.searchsorted(samples, rows)  # position in ``samples`` of the first sample after each row
+    k = np.clip(after, 1, samples.size - 1)
+    left, right = samples[k - 1], samples[k]
+    short = time_s[right] - time_s[left] <= CUBIC_MAX_GAP_S
     outer_left, outer_right = np.maximum(left - 1, 0), np.minimum(right + 1, n - 1)
     nodes = np.stack([outer_left, left, right, outer_right], axis=1)  # (M, 4) row indices
     used = np.stack(
@@ -109,41 +107,3 @@ def bridge_rates(time_s: np.ndarray, has_sample: np.ndarray, gyr: np.ndarray) ->
     out[before] = gyr[samples[0]]
     out[beyond] = gyr[samples[-1]]
     return out
-
-
-def gap_rate_variance(
-    time_s: np.ndarray, has_sample: np.ndarray, short_gap_var: float, long_gap_var: float
-) -> np.ndarray:
-    """(N,) variance of the bridged rate's error for the step into each row [rad^2/s^2]: ``short_gap_var`` on the
-    rows of a gap whose bracketing samples are at most :data:`CUBIC_MAX_GAP_S` apart (the cubic's), else
-    ``long_gap_var`` (the line's, and a long step's); the filter reads it on bridged steps only.
-
-    Args:
-        time_s: (N,) strictly increasing row times [s].
-        has_sample: (N,) True where the row holds a finite gyro sample.
-        short_gap_var: ``FusionParams.short_gap_rate_std_rad_s`` squared [rad^2/s^2].
-        long_gap_var: ``FusionParams.gap_rate_std_rad_s`` squared [rad^2/s^2].
-    """
-    out = np.full(has_sample.shape[0], float(long_gap_var))
-    samples = np.flatnonzero(has_sample)
-    rows = np.flatnonzero(~has_sample)
-    if samples.size < 2 or not rows.size:
-        return out
-    after, left, right = _bracketing(samples, rows)
-    inside = (after > 0) & (after < samples.size)
-    short = inside & (time_s[right] - time_s[left] <= CUBIC_MAX_GAP_S)
-    out[rows[short]] = float(short_gap_var)
-    return out
-
-
-def _bracketing(samples: np.ndarray, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """For each row without a sample: the position in ``samples`` of the first sample after it (0 before the
-    first sample, ``samples.size`` after the last) and the samples before and after it (clipped at the edges).
-
-    Args:
-        samples: (S,) ascending row indices with a sample, S >= 2.
-        rows: (M,) ascending row indices without one.
-    """
-    after = np.searchsorted(samples, rows)
-    k = np.clip(after, 1, samples.size - 1)
-    return after, samples[k - 1], samples[k]

@@ -150,7 +150,7 @@ def forward_pass(  # type: ignore[no-untyped-def]
     gyro_var_rate,
     gyro_scale_var,
     bias_var_rate,
-    gap_rate_var_rows,
+    gap_rate_var,
     dt_nominal_s,
     acc_var_rows,
     acc_white_var_rows,
@@ -187,11 +187,9 @@ def forward_pass(  # type: ignore[no-untyped-def]
         start, stop: first row and one past the last row filtered. q0, b0, p0: prior at ``start``.
         gyro_var_rate: s_g^2 [rad^2/s]. gyro_scale_var: variance of the relative rate error (scale factor,
             misalignment) [-]; adds ``gyro_scale_var * |u dt|^2`` per step. bias_var_rate: s_b^2 [rad^2/s^3].
-        gap_rate_var_rows: (N,) variance of the bridged rate's error for the step into each row [rad^2/s^2]
-            (:func:`imupipe.fusion.bridge.gap_rate_variance`; the same on every row of a gap, read only on bridged
-            steps), taken constant over a gap: steps into rows without a sample, or longer than 1.5
-            ``dt_nominal_s``, add to the attitude variance so that it has grown by ``var * tau^2`` a time ``tau``
-            after the last sample.
+        gap_rate_var: variance of the bridged rate's error [rad^2/s^2], taken constant over a gap: steps into
+            rows without a sample, or longer than 1.5 ``dt_nominal_s``, add to the attitude variance so that it
+            has grown by ``gap_rate_var * tau^2`` a time ``tau`` after the last sample.
         acc_var_rows: (N,) variance of the tilt measurement per row [m^2/s^4]; acc_white_var_rows: (N,) the
             variance the normalised innovation statistic is computed with; acc_gated_rows: (N,) bool, rows whose
             accelerometer is not used (:func:`imupipe.fusion.noise.tilt_noise`). gravity_mps2: g [m/s^2].
@@ -229,7 +227,7 @@ def forward_pass(  # type: ignore[no-untyped-def]
                 # bridged: a rate error constant over the gap makes the angle variance grow as (s_r tau)^2,
                 # tau = time since the last sample; this step adds s_r^2 ((tau + dt)^2 - tau^2)
                 tau = time_s[k - 1] - t_last_sample
-                q_att += gap_rate_var_rows[k] * dt * (2.0 * tau + dt)
+                q_att += gap_rate_var * dt * (2.0 * tau + dt)
             q_bias = bias_var_rate * dt
             propagate_covariance(p, a_blk, q_att, q_bias, tmp)
             a_block[k] = a_blk

@@ -15,7 +15,7 @@ import numpy as np
 
 from imupipe.errors import CalibrationError, ConfigError, ImupipeError
 from imupipe.fusion import filter as F
-from imupipe.fusion.bridge import gap_rate_variance, interval_rates
+from imupipe.fusion.bridge import interval_rates
 from imupipe.fusion.filter import allocate_forward, forward_pass
 from imupipe.fusion.initial import StaticInit, initialise_from_static
 from imupipe.fusion.noise import heading_variance, tilt_noise
@@ -112,9 +112,6 @@ def fuse_sensor(
     stop = n - int(np.argmax(has_sample[::-1]))
     dt_nominal_s = float(np.median(np.diff(t[: min(n, 2001)]))) if n > 1 else 1.0
     gyr_rows = interval_rates(t, has_sample, gyr, dt_nominal_s)
-    gap_var_rows = gap_rate_variance(
-        t, has_sample, params.short_gap_rate_std_rad_s**2, params.gap_rate_std_rad_s**2
-    )
     init = initialise_from_static(t, has_sample, acc, gyr, mag if use_mag else None, params, heading_ref_rad)
     fw = allocate_forward(n, start, stop)
     sums = np.zeros(F.N_SUMS)
@@ -124,7 +121,7 @@ def fuse_sensor(
         t, has_sample, gyr_rows, acc, mag, start, stop,
         init.world_from_sensor_quat_wxyz.astype(float), init.gyro_bias_rad_s.astype(float), init.cov,
         params.gyro_noise_density_rad_s_rthz**2, params.gyro_scale_std**2, params.gyro_bias_random_walk_rad_s2_rthz**2,
-        gap_var_rows, dt_nominal_s, tilt.var_mps2_sq, tilt.white_var_mps2_sq, tilt.gated,
+        params.gap_rate_std_rad_s**2, dt_nominal_s, tilt.var_mps2_sq, tilt.white_var_mps2_sq, tilt.gated,
         STANDARD_GRAVITY_MPS2, use_mag, mag_var, mag_white_var, heading_ref_rad,
         init.mag_norm_ref_au if use_mag else 1.0, params.mag_norm_gate,
         init.mag_dip_ref_rad if use_mag else 0.0, params.mag_dip_gate_rad,

@@ -45,18 +45,11 @@ class FusionParams:
         gyro_bias_random_walk_rad_s2_rthz: Bias random walk [rad/s^2/sqrt(Hz)] (Q_bias = value^2 * dt). Default
             2e-5: the bias may wander ~0.03 deg/s (1 sigma) over 10 min, ten times the MTw's 10 deg/h in-run
             stability, to allow for thermal drift.
-        gap_rate_std_rad_s: Std of the error of the rate assumed across a long gap [rad/s]: a gap whose
-            bracketing samples are more than 0.5 s apart is bridged with the rate interpolated linearly between its
-            ends, a single long step (rows removed altogether) with the mean of its end rates
-            (:mod:`imupipe.fusion.bridge`). The error is taken constant over the gap, so the attitude std grows to
+        gap_rate_std_rad_s: Std of the error of the rate assumed across a gap [rad/s] (rows without a sample are
+            bridged with the cubic through the two samples on each side of the gap, a straight line past 0.5 s,
+            :mod:`imupipe.fusion.bridge`; a single long step uses the mean of its end rates). The error is taken constant over the gap, so the attitude std grows to
             value * gap duration: 0.1 rad/s (~6 deg/s, smooth human motion) gives 2.9 deg after a 0.5 s dropout.
             0 trusts the bridged rate fully.
-        short_gap_rate_std_rad_s: The same for a gap of at most 0.5 s, bridged with the cubic through the two
-            samples on each side [rad/s]. 0.05 (2.9 deg/s): the cubic's mean error over a gap of the synthetic
-            chair rises, against the rates measured without the drop, is 0.4-1.2 deg/s up to 0.3 s (the bursts of
-            a few packets a radio link drops) and 2-6 deg/s at 0.3-0.5 s; one std for all its gaps must not be
-            overconfident on the longest (an overconfident bridge slows the correction after the gap). 0 trusts
-            the cubic fully.
         acc_noise_density_mps2_rthz: Accelerometer white-noise density [m/s^2/sqrt(Hz)]; MTw: 200 ug/sqrt(Hz).
         acc_motion_std_mps2: Std of the body (non-gravitational) acceleration seen during slow human motion
             [m/s^2], per horizontal axis, taken as white: the floor of the accelerometer measurement noise.
@@ -104,7 +97,6 @@ class FusionParams:
     gyro_scale_std: float = 0.003
     gyro_bias_random_walk_rad_s2_rthz: float = 2e-5
     gap_rate_std_rad_s: float = 0.1
-    short_gap_rate_std_rad_s: float = 0.05
     acc_noise_density_mps2_rthz: float = 200e-6 * STANDARD_GRAVITY_MPS2
     acc_motion_std_mps2: float = 0.5
     acc_adaptive_gain: float = 1.0
@@ -147,7 +139,6 @@ class FusionParams:
         non_negative = (
             "gyro_scale_std",
             "gap_rate_std_rad_s",
-            "short_gap_rate_std_rad_s",
             "acc_motion_std_mps2",
             "acc_adaptive_gain",
             "acc_motion_correlation_s",

@@ -6,13 +6,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
 from imupipe.fusion import FusionParams, fuse_sensor
-from imupipe.fusion.bridge import CUBIC_MAX_GAP_S, bridge_rates, gap_rate_variance, interval_rates
+from imupipe.fusion.bridge import CUBIC_MAX_GAP_S, bridge_rates, interval_rates
 
 from .synthetic import error_deg
 
@@ -119,36 +118,3 @@ def test_the_heading_after_a_dropout_in_a_fast_swing_matches_the_closed_form() -
     line_err_deg = math.degrees(abs(np.sum(line[gap, 2] - gyr[gap, 2]) / RATE_HZ))
     assert line_err_deg > 0.8  # what the linear bridge left after the gap (before this module)
     assert err[after].max() < 0.05 * line_err_deg
-
-
-def test_gap_rate_variance_is_the_short_one_on_a_cubic_gap_only() -> None:
-    t = np.arange(200) / RATE_HZ
-    has = np.ones(t.size, bool)
-    has[10:20] = False  # 0.11 s between its bracketing samples: the cubic's
-    has[60 : 60 + int(CUBIC_MAX_GAP_S * RATE_HZ) + 1] = False  # 0.52 s: the line's
-    has[-3:] = False  # after the last sample: no bracketing pair
-    var = gap_rate_variance(t, has, 0.03**2, 0.1**2)
-    assert np.all(var[10:20] == 0.03**2)
-    short = np.zeros(t.size, bool)
-    short[10:20] = True
-    assert np.all(var[~short] == 0.1**2)
-
-
-def test_the_heading_variance_grows_by_the_short_gap_std_times_the_gap() -> None:
-    """A still 6-axis sensor (its heading unobserved): a 0.2 s gap adds s^2 tau^2 to the filtered heading variance,
-    s = short_gap_rate_std_rad_s, the closed form of the kernel's gap term (on top of what the unobserved bias
-    adds in the same run without the gap)."""
-    t = np.arange(int(4.0 * RATE_HZ)) / RATE_HZ
-    acc = np.tile([0.0, 0.0, 9.81], (t.size, 1))
-    gyr = np.zeros((t.size, 3))
-    valid = np.ones(t.size, bool)
-    valid[200:220] = False  # rows 200..219; samples at 199 and 220
-    tau = t[219] - t[199]  # the step into row 220 (a sample) is not bridged
-    no_gap = fuse_sensor(t, np.ones(t.size, bool), acc, gyr, None, FusionParams(mode="6axis", smoother=False))
-    base = no_gap.attitude_std_rad[:, 2] ** 2
-    for short_std in (0.03, 0.3):
-        params = FusionParams(mode="6axis", smoother=False, short_gap_rate_std_rad_s=short_std)
-        so = fuse_sensor(t, valid, acc, np.where(valid[:, None], gyr, np.nan), None, params)
-        added = so.attitude_std_rad[:, 2] ** 2 - base
-        assert added[199] == pytest.approx(0.0, abs=1e-12)
-        assert added[219] == pytest.approx(short_std**2 * tau**2, rel=1e-3)

@@ -86,7 +86,7 @@ def _two_rows(use_mag: bool, seed: int):  # type: ignore[no-untyped-def]
     # the statistics' (white) variances differ from the filter's: the NIS is computed with them
     forward_pass(
         time_s, np.array([False, True]), gyr, acc, mag, 0, 2, q0, b0, p0,
-        gyro_var, scale_var, bias_var, np.full(2, 0.25), 1.0, np.full(2, acc_var), np.full(2, ACC_WHITE_VAR), np.zeros(2, bool),
+        gyro_var, scale_var, bias_var, 0.25, 1.0, np.full(2, acc_var), np.full(2, ACC_WHITE_VAR), np.zeros(2, bool),
         G, use_mag, mag_var, MAG_WHITE_VAR, 0.0, 1.0, 10.0, -1.1, 10.0,
         fw.quat_post_wxyz, fw.bias_post_rad_s, fw.cov_post_packed, fw.quat_prior_wxyz, fw.a_block, fw.process_var,
         fw.acc_innov_mps2, fw.acc_nis, fw.acc_flag, fw.mag_innov_rad, fw.mag_nis, fw.mag_flag, np.zeros(N_SUMS),
@@ -173,8 +173,7 @@ def test_rts_covariances_equal_filterpy_rts_smoother() -> None:
     has[0] = True
     gated = np.abs(np.linalg.norm(acc, axis=1) - G) > 0.5  # the caller's gate (fusion.noise): some rows
     assert 0 < gated.sum() < n // 2
-    # rows without a sample (and steps > 15 ms) add their row's gap_var * ((tau + dt)^2 - tau^2)
-    gap_var = rng.uniform(0.05, 0.5, n)
+    gap_var = 0.25  # rows without a sample (and steps > 15 ms) add gap_var * ((tau + dt)^2 - tau^2)
     fw = allocate_forward(n)
     p0 = np.diag([1e-4, 1e-4, 1e-6, 1e-5, 1e-5, 1e-5])
     forward_pass(
@@ -192,7 +191,7 @@ def test_rts_covariances_equal_filterpy_rts_smoother() -> None:
         dt = t[k + 1] - t[k]
         bridged = (not has[k + 1]) or dt > 0.015
         tau = t[k] - t_last  # time since the last sample
-        qs[k] = np.diag([3e-8 * dt + gap_var[k + 1] * dt * (2 * tau + dt) * bridged] * 3 + [4e-10 * dt] * 3)
+        qs[k] = np.diag([3e-8 * dt + gap_var * dt * (2 * tau + dt) * bridged] * 3 + [4e-10 * dt] * 3)
         if has[k + 1]:
             t_last = t[k + 1]
     for k in range(1, n):
