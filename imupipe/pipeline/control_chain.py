@@ -250,18 +250,18 @@ def simulate(
     from imupipe.simulation.verdict import closed_loop_verdict
 
     controller = artifact.controller
+    loop: dict[str, Any] = {  # the loop of both runs: the perturbed start and, when it fails, the exact one
+        "periods": periods,
+        "mass_mismatch": mass_mismatch,
+        "seed": seed,
+        "control_rate_hz": control_rate_hz,
+        "mode": mode,
+        "body_mass_kg": body_mass_kg,
+        "mass_estimate_time_constant_s": mass_estimate_time_constant_s,
+    }
     try:
         result = closed_loop(
-            artifact,
-            periods=periods,
-            perturbation_rad=perturbation_rad,
-            mass_mismatch=mass_mismatch,
-            seed=seed,
-            control_rate_hz=control_rate_hz,
-            mode=mode,
-            body_mass_kg=body_mass_kg,
-            hold_compensation=hold_compensation,
-            mass_estimate_time_constant_s=mass_estimate_time_constant_s,
+            artifact, perturbation_rad=perturbation_rad, hold_compensation=hold_compensation, **loop
         )
     except ClosedLoopDiverged as err:
         if not allow_divergence:
@@ -293,17 +293,7 @@ def simulate(
     ):
         # which part is the offset's: the same loop from the exact start shows what the hold alone leaves
         try:
-            exact = closed_loop(
-                artifact,
-                periods=periods,
-                perturbation_rad=0.0,
-                mass_mismatch=mass_mismatch,
-                seed=seed,
-                control_rate_hz=control_rate_hz,
-                mode=mode,
-                body_mass_kg=body_mass_kg,
-                mass_estimate_time_constant_s=mass_estimate_time_constant_s,
-            ).to_json()
+            exact = closed_loop(artifact, perturbation_rad=0.0, **loop).to_json()
             doc["exact_start"] = {
                 "control_rate_hz": control_rate_hz,
                 "arrived": exact.get("arrived", False),
