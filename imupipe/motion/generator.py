@@ -19,7 +19,9 @@ A sit-down that overshoots (the thigh turns past its seated angle after the land
 every coordinate at its end. When no coordinate is monotonic enough over the whole phases, a coordinate whose
 only motion reversal in a phase is the trailing one after the sit-down's seat-on is scored on the phase's
 monotone core, cut at its turn (:mod:`imupipe.motion.trim`); among those the constraint residual ranks as above,
-and only when none qualifies does ``"auto"`` take the combination. ``PhaseGenerator.start_index..end_index``
+and only when none qualifies does ``"auto"`` take the combination. The arm's coordinates (:data:`ARM_COORDINATES`)
+are candidates only when no coordinate of the legs and trunk qualifies, whole or on its cores: a shoulder that
+rises monotonically while the person pushes on armrests is a strategy, not the rise. ``PhaseGenerator.start_index..end_index``
 is then the core (what the VHC fit and the controller use) and ``PhaseGenerator.trimmed`` the part cut off.
 
 A rise whose joints move while the chosen generator still rests on the seat (a quasi-static rise: the trunk leans
@@ -43,6 +45,10 @@ from imupipe.motion.lead import LeadParams, leading_stall
 from imupipe.motion.monotone import MonotoneTheta, PhaseLike, ReversalSpan, monotone_theta, reversal_spans
 from imupipe.motion.params import PhaseParams
 from imupipe.motion.trim import Trim, trailing_turn
+
+#: The arm's coordinates (its segment angle and the shoulder): ``"auto"`` takes one of them as the generator only
+#: when no other coordinate is monotonic enough, whole or on its phases' cores.
+ARM_COORDINATES = ("shoulder", "arm")
 
 #: Name of the generator that is the most monotone combination of the joints (``GeneratorChoice.weights``).
 COMBINATION = "combination"
@@ -239,15 +245,25 @@ def choose_generator(
         n: np.asarray(q_std[n], dtype=float) if n in q_std else np.full(t.size, p.default_std_rad)
         for n in names
     }
-    per_phase = []
+    scores = []
     for ph in phases:
         sl = slice(ph.start_index, ph.end_index + 1)
-        per_phase.append({n: score_candidate(n, t[sl], qa[n][sl], sd[n][sl], p) for n in names})
-    good = [n for n in names if all(sc[n].monotonic for sc in per_phase)]
-    trims: list[dict[str, Trim]] = [{} for _ in phases]
-    if not good:  # the phases' monotone cores: sit-downs that overshoot, cut at the generator's turn
-        per_phase, trims = _cores(names, t, qa, sd, phases, per_phase, p)
-        good = [n for n in names if all(sc[n].monotonic for sc in per_phase)]
+        scores.append({n: score_candidate(n, t[sl], qa[n][sl], sd[n][sl], p) for n in names})
+    # The body's coordinates first, the arm's only when none of them serves: the arm moves as the person chooses
+    # (pushing on armrests, swinging forward), the legs and the trunk carry the rise whatever the strategy.
+    body = [n for n in names if n not in ARM_COORDINATES]
+    pools = [body, names] if generator == "auto" and 0 < len(body) < len(names) else [names]
+    for pool in pools:
+        per_phase = [{n: sc[n] for n in pool} for sc in scores]
+        good = [n for n in pool if all(sc[n].monotonic for sc in per_phase)]
+        trims: list[dict[str, Trim]] = [{} for _ in phases]
+        if not good:  # the phases' monotone cores: sit-downs that overshoot, cut at the generator's turn
+            per_phase, trims = _cores(pool, t, qa, sd, phases, per_phase, p)
+            good = [n for n in pool if all(sc[n].monotonic for sc in per_phase)]
+        if good:
+            break
+    # every candidate's score is reported (generator.json), the pool's as it was judged (cores where cut)
+    per_phase = [{**every, **judged} for every, judged in zip(scores, per_phase, strict=True)]
     if not good:
         single = _no_generator_message(names, phases, per_phase, p)
         if generator == "auto":
