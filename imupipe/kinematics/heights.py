@@ -62,7 +62,7 @@ def displacement_m(time_s: np.ndarray, acc_mps2: np.ndarray, start_index: int, s
     for j in range(cols.shape[1]):
         vel = _rest_to_rest_velocity(t, cols[:, j])
         if vel is not None:
-            out[j] = float(np.sum(0.5 * (vel[1:] + vel[:-1]) * np.diff(t)))
+            out[j] = float(np.sum(_displacement_steps(t, vel)))
     return out if acc.ndim == 2 else float(out[0])  # type: ignore[return-value]
 
 
@@ -76,6 +76,11 @@ def _rest_to_rest_velocity(t: np.ndarray, acc_mps2: np.ndarray) -> np.ndarray | 
     vel = np.concatenate([[0.0], np.cumsum(0.5 * (a[1:] + a[:-1]) * np.diff(t))])
     vel -= vel[-1] * (t - t[0]) / (t[-1] - t[0])
     return vel
+
+
+def _displacement_steps(t: np.ndarray, vel: np.ndarray) -> np.ndarray:
+    """(M - 1,) displacement over each sample interval [m]: the trapezoid of the velocity (m/s) over ``t`` [s]."""
+    return 0.5 * (vel[1:] + vel[:-1]) * np.diff(t)
 
 
 def height_change_m(
@@ -101,9 +106,12 @@ def one_way_height_change_m(
     vel = _rest_to_rest_velocity(t, np.asarray(vertical_acc_mps2, dtype=float)[start_index:stop_index])
     if vel is None:
         return float("nan")
-    path = np.concatenate([[0.0], np.cumsum(0.5 * (vel[1:] + vel[:-1]) * np.diff(t))])
+    steps = _displacement_steps(t, vel)
+    path = np.concatenate([[0.0], np.cumsum(steps)])
     rise = float(np.max(path - np.minimum.accumulate(path)))
     fall = float(np.max(np.maximum.accumulate(path) - path))
     if rise >= min_change_m and fall >= min_change_m:
         return float("nan")
-    return height_change_m(time_s, vertical_acc_mps2, start_index, stop_index)
+    return float(
+        np.sum(steps)
+    )  # displacement_m's sum of the same steps (not path[-1]: cumsum rounds otherwise)
